@@ -1,0 +1,34 @@
+"""Every cap that keeps one request (CLI call, app callback) bounded, in one place.
+
+The app and the CLI both validate against these numbers; the README lists them.
+"""
+
+__all__ = [
+    "MAX_GRID_POINTS", "MAX_OMEGA_SEARCH_RAD_S", "MAX_TAU_S", "MAX_MAP_SIDE",
+    "MAX_SAMPLES", "MAX_DURATION_S", "MIN_DT_S", "MAX_SPEED_MPS", "MAX_SWEEP_STEPS",
+    "MODEL_BOUNDS",
+]
+
+#: frequency grid points of one boundary locus (omega = d, 2d, ..., omega_max)
+MAX_GRID_POINTS = 200_000
+#: the locus must return to the real-root line below this frequency
+MAX_OMEGA_SEARCH_RAD_S = 1000.0
+#: largest input delay accepted
+MAX_TAU_S = 2.0
+#: largest side of a stability map (cells per axis)
+MAX_MAP_SIDE = 400
+#: simulation caps
+MAX_SAMPLES = 2_000_000
+MAX_DURATION_S = 300.0
+MIN_DT_S = 1e-4
+MAX_SPEED_MPS = 100.0
+#: delay sweep
+MAX_SWEEP_STEPS = 201
+#: physical parameters of the quarter car: (lowest, highest) accepted, SI units
+MODEL_BOUNDS = {
+    "m1": (1.0, 10_000.0),       # kg, sprung (body) mass
+    "m2": (0.5, 2_000.0),        # kg, unsprung (wheel) mass
+    "k1": (10.0, 1e7),           # N/m, suspension spring
+    "k2": (100.0, 1e8),          # N/m, tire spring
+    "c1": (0.0, 1e6),            # N s/m, suspension damper (0 allowed: undamped)
+}

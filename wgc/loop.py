@@ -1,0 +1,181 @@
+"""Controllers (eq. 5, 6), the loop convention and the characteristic quasi-polynomials.
+
+The loop convention, used everywhere in this project::
+
+    y = z1 - z2                      (measured suspension deflection)
+    u = C_PI (r - y) - C_PD y,  r = 0
+    fu(t) = u(t - tau)               (input delay)
+
+so the closed loop has the characteristic equation ``1 + (C_PD + C_PI) Gp e^{-tau s} = 0``
+and the inner loop alone is eq. 7, ``Dp D_PD + Np N_PD e^{-tau s} = 0``.
+
+Every characteristic equation here is a *retarded* quasi-polynomial
+``Delta(s) = A(s) + B(s) e^{-tau s}`` with ``deg B < deg A``; polynomials are numpy
+coefficient arrays, highest power first.  In a gain plane ``(g1, g2)`` the delayed part is
+affine in the gains: ``B = B0 + g1 B1 + g2 B2`` (:class:`GainPlane`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .car import QuarterCar
+from .errors import ParameterError, check_finite, check_nonnegative, check_positive
+from .limits import MAX_TAU_S
+
+__all__ = [
+    "DEFAULT_FILTER", "pd_num_den", "pi_num_den", "QuasiPolynomial", "GainPlane",
+    "pd_plane", "pi_plane", "closed_loop", "inner_loop", "check_tau",
+]
+
+#: the derivative filter N of eq. 5 (rad/s)
+DEFAULT_FILTER = 100.0
+
+
+def check_tau(tau) -> float:
+    tau = check_nonnegative("tau", tau)
+    if tau > MAX_TAU_S:
+        raise ParameterError("tau", f"must be at most {MAX_TAU_S:g} s, got {tau:g}")
+    return tau
+
+
+def pd_num_den(kf: float, kd: float, n_filter: float = DEFAULT_FILTER):
+    """``C_PD = ((kf + N kd) s + N kf)/(s + N)`` (eq. 5): ``kf + kd N s/(s + N)``."""
+    return np.array([kf + n_filter * kd, n_filter * kf]), np.array([1.0, n_filter])
+
+
+def pi_num_den(kp: float, ki: float):
+    """``C_PI = (kp s + ki)/s`` (eq. 6)."""
+    return np.array([kp, ki]), np.array([1.0, 0.0])
+
+
+def _trim(p: np.ndarray) -> np.ndarray:
+    p = np.atleast_1d(np.asarray(p, dtype=float))
+    nz = np.flatnonzero(p)
+    return p[nz[0]:] if nz.size else np.zeros(1)
+
+
+@dataclass(frozen=True, eq=False)
+class QuasiPolynomial:
+    """``Delta(s) = A(s) + B(s) e^{-tau s}``, retarded (``deg B < deg A``)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    tau: float
+
+    def __post_init__(self):
+        a, b = _trim(self.a), _trim(self.b)
+        if not len(b) < len(a):
+            raise ParameterError("gains", "the characteristic equation must be retarded (deg B < deg A)")
+        object.__setattr__(self, "a", a)
+        object.__setattr__(self, "b", b)
+
+    @property
+    def degree(self) -> int:
+        return len(self.a) - 1
+
+    def __call__(self, s):
+        s = np.asarray(s, dtype=complex)
+        return np.polyval(self.a, s) + np.polyval(self.b, s) * np.exp(-self.tau * s)
+
+    def derivative(self, s):
+        s = np.asarray(s, dtype=complex)
+        e = np.exp(-self.tau * s)
+        db = np.polyval(np.polyder(self.b), s) if len(self.b) > 1 else 0.0
+        return (np.polyval(np.polyder(self.a), s)
+                + (db - self.tau * np.polyval(self.b, s)) * e)
+
+    def terms_magnitude(self, s):
+        """``|A(s)| + |B(s) e^{-tau s}|``: the scale against which a residual is small."""
+        s = np.asarray(s, dtype=complex)
+        return np.abs(np.polyval(self.a, s)) + np.abs(np.polyval(self.b, s) * np.exp(-self.tau * s))
+
+
+@dataclass(frozen=True, eq=False)
+class GainPlane:
+    """A gain plane: ``Delta(s; g1, g2) = A(s) + (B0 + g1 B1 + g2 B2)(s) e^{-tau s}``.
+
+    ``names`` are the two gains (horizontal, vertical), e.g. ``("kf", "kd")``.
+    """
+
+    a: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+    b2: np.ndarray
+    tau: float
+    names: tuple[str, str]
+
+    def b(self, g1: float, g2: float) -> np.ndarray:
+        return np.polyadd(np.polyadd(self.b0, g1 * np.asarray(self.b1)), g2 * np.asarray(self.b2))
+
+    def quasi_polynomial(self, g1: float, g2: float) -> QuasiPolynomial:
+        return QuasiPolynomial(self.a, self.b(g1, g2), self.tau)
+
+    def terms(self, omega):
+        """``A, B0, B1, B2`` at ``s = j omega`` (the B's times ``e^{-j omega tau}``)."""
+        s = 1j * np.asarray(omega, dtype=float)
+        e = np.exp(-self.tau * s)
+        return (np.polyval(self.a, s), np.polyval(self.b0, s) * e,
+                np.polyval(self.b1, s) * e, np.polyval(self.b2, s) * e)
+
+    def real_root_line(self) -> tuple[float, float, float]:
+        """``(c1, c2, c0)`` of the real-root boundary ``Delta(0) = 0``:
+        ``c1 g1 + c2 g2 + c0 = 0``."""
+        return (float(self.b1[-1]), float(self.b2[-1]), float(self.a[-1] + self.b0[-1]))
+
+
+def _validated_gains(**gains) -> list[float]:
+    return [check_finite(name, value) for name, value in gains.items()]
+
+
+def pd_plane(car: QuarterCar, tau: float, n_filter: float = DEFAULT_FILTER) -> GainPlane:
+    """Stage 1, eq. 7: ``Dp (s + N) + Np [kf (s + N) + kd N s] e^{-tau s}``."""
+    tau = check_tau(tau)
+    n_filter = check_positive("n_filter", n_filter)
+    num, den = car.plant_num_den()
+    d_pd = np.array([1.0, n_filter])
+    return GainPlane(
+        a=np.polymul(den, d_pd),
+        b0=np.zeros(1),
+        b1=np.polymul(num, d_pd),
+        b2=np.polymul(num, [n_filter, 0.0]),
+        tau=tau,
+        names=("kf", "kd"),
+    )
+
+
+def pi_plane(car: QuarterCar, tau: float, kf: float, kd: float,
+             n_filter: float = DEFAULT_FILTER) -> GainPlane:
+    """Stage 2 (eq. 13-14 with the loop convention), for fixed PD gains:
+    ``s [Dp D_PD + Np N_PD e^{-tau s}] + (kp s + ki) Np D_PD e^{-tau s}``."""
+    tau = check_tau(tau)
+    n_filter = check_positive("n_filter", n_filter)
+    kf, kd = _validated_gains(kf=kf, kd=kd)
+    num, den = car.plant_num_den()
+    n_pd, d_pd = pd_num_den(kf, kd, n_filter)
+    np_dpd = np.polymul(num, d_pd)
+    return GainPlane(
+        a=np.polymul([1.0, 0.0], np.polymul(den, d_pd)),
+        b0=np.polymul([1.0, 0.0], np.polymul(num, n_pd)),
+        b1=np.polymul([1.0, 0.0], np_dpd),
+        b2=np_dpd,
+        tau=tau,
+        names=("kp", "ki"),
+    )
+
+
+def inner_loop(car: QuarterCar, tau: float, kf: float, kd: float,
+               n_filter: float = DEFAULT_FILTER) -> QuasiPolynomial:
+    """Characteristic quasi-polynomial of the inner (PD) loop alone, eq. 7."""
+    kf, kd = _validated_gains(kf=kf, kd=kd)
+    return pd_plane(car, tau, n_filter).quasi_polynomial(kf, kd)
+
+
+def closed_loop(car: QuarterCar, tau: float, kf: float, kd: float, kp: float, ki: float,
+                n_filter: float = DEFAULT_FILTER) -> QuasiPolynomial:
+    """Characteristic quasi-polynomial of the whole PI-PD loop,
+    ``s Dp D_PD + Np (s N_PD + D_PD N_PI) e^{-tau s}``."""
+    kp, ki = _validated_gains(kp=kp, ki=ki)
+    return pi_plane(car, tau, kf, kd, n_filter).quasi_polynomial(kp, ki)
