@@ -1,0 +1,169 @@
+"""Stability boundary locus of a gain plane (eq. 8-10) and its real-root boundary.
+
+At ``s = j omega`` the characteristic equation is linear in the two gains:
+``g1 B1 + g2 B2 = -(A + B0)`` (all evaluated at ``j omega``, delayed terms times
+``e^{-j omega tau}``). Its real and imaginary parts form a 2x2 real system, solved here for
+every omega at once by Cramer's rule. ``omega = 0`` gives the real-root boundary
+``Delta(0) = 0``, a straight line in the plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import ParameterError, RegionError, check_positive
+from .limits import MAX_GRID_POINTS, MAX_OMEGA_SEARCH_RAD_S
+from .loop import GainPlane
+
+__all__ = ["boundary", "real_root_residual", "omega_grid", "first_return", "Locus", "locus"]
+
+
+def boundary(plane: GainPlane, omega) -> tuple[np.ndarray, np.ndarray]:
+    """Gains ``(g1, g2)`` that put a root at ``j omega``, vectorised over ``omega > 0``.
+
+    Where the 2x2 system is singular (a zero of B1, B2 on the imaginary axis) the result
+    is ``inf``/``nan``; callers treat those points as breaks.
+    """
+    a, b0, b1, b2 = plane.terms(omega)
+    c = a + b0
+    det = b1.real * b2.imag - b2.real * b1.imag
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g1 = (-c.real * b2.imag + c.imag * b2.real) / det
+        g2 = (-b1.real * c.imag + b1.imag * c.real) / det
+    return g1, g2
+
+
+def real_root_residual(plane: GainPlane, g1, g2):
+    """Signed distance (in gain units) of ``(g1, g2)`` from the real-root line."""
+    c1, c2, c0 = plane.real_root_line()
+    return (c1 * np.asarray(g1) + c2 * np.asarray(g2) + c0) / np.hypot(c1, c2)
+
+
+def check_line(plane: GainPlane, stage: str) -> None:
+    c1, c2, _ = plane.real_root_line()
+    if c1 == 0 and c2 == 0:
+        raise RegionError(stage, "Delta(0) does not depend on the gains: there is no real-root boundary")
+
+
+def omega_grid(step: float, omega_max: float, *, step_name="step", max_name="omega_max") -> np.ndarray:
+    """The paper's grid ``omega = d, 2d, ..., omega_max`` (omega = 0 is singular)."""
+    step = check_positive(step_name, step)
+    omega_max = check_positive(max_name, omega_max)
+    if omega_max < step:
+        raise ParameterError(max_name, f"must be at least the step {step:g}, got {omega_max:g}")
+    m = int(np.floor(omega_max / step * (1 + 1e-12)))
+    if m > MAX_GRID_POINTS:
+        raise ParameterError(step_name, f"gives {m} grid points up to omega_max = {omega_max:g}; "
+                                        f"at most {MAX_GRID_POINTS} are allowed (use a larger step)")
+    return step * np.arange(1, m + 1)
+
+
+def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
+                 search_max: float = MAX_OMEGA_SEARCH_RAD_S) -> float:
+    """The first omega > 0 at which the locus returns to the real-root line (root-found).
+
+    The locus leaves the line at omega -> 0+; the residual keeps one sign until the curve
+    comes back. Sign changes through a pole of the locus (the curve running off to
+    infinity) are not returns and are skipped.
+    """
+    check_line(plane, stage)
+    step = check_positive("step", step)
+    total = int(min(search_max / step, MAX_GRID_POINTS))
+
+    def f(w):
+        x, y = boundary(plane, np.array([w]))
+        return float(real_root_residual(plane, x, y)[0])
+
+    ref = 0.0
+    scale = None
+    begin, chunk = 1, 512
+    while begin <= total:
+        # scan the grid in growing chunks: the first return is usually near the start
+        end = min(begin + chunk, total + 1)
+        omega = step * np.arange(begin - 1 if begin > 1 else 1, end)
+        g1, g2 = boundary(plane, omega)
+        r = real_root_residual(plane, g1, g2)
+        finite = np.isfinite(r)
+        sign = np.sign(np.where(finite, r, 0.0))
+        if ref == 0:
+            nonzero = np.flatnonzero(sign != 0)
+            if nonzero.size == 0:
+                begin, chunk = end, chunk * 2
+                continue
+            ref = sign[nonzero[0]]
+            scale = abs(r[nonzero[0]])
+        for k in np.flatnonzero(finite[1:] & finite[:-1] & (sign[:-1] != 0) & (sign[1:] != sign[:-1])):
+            if sign[k] != ref:
+                ref = sign[k]
+                continue
+            lo, hi = omega[k], omega[k + 1]
+            root = brentq(f, lo, hi, xtol=1e-12, rtol=1e-12)
+            x, y = boundary(plane, np.array([root]))
+            span = abs(r[k]) + abs(r[k + 1])
+            # a true return: finite point, the residual passes continuously through zero
+            if np.isfinite(x[0]) and np.isfinite(y[0]) and span < 1e3 * max(scale, 1.0) * (1 + hi):
+                return float(root)
+            raise RegionError(stage, f"the boundary locus runs off to infinity near omega = "
+                                     f"{root:.4g} rad/s before it returns to the real-root line: "
+                                     f"the region is not closed")
+        begin, chunk = end, chunk * 2
+    if ref == 0:
+        raise RegionError(stage, "the boundary locus is not defined on the frequency grid")
+    raise RegionError(stage, f"the boundary locus does not return to the real-root line "
+                             f"below omega = {step * total:g} rad/s")
+
+
+def _check_no_pole(plane, omega, g1, g2, stage, max_name):
+    """Raise where the locus jumps through infinity between two grid points (a zero of the
+    2x2 determinant): beyond it the points do not bound one region."""
+    _, _, b1, b2 = plane.terms(omega)
+    det = b1.real * b2.imag - b2.real * b1.imag
+    size = np.abs(b1) * np.abs(b2)
+    # |det| dips to (near) zero between samples where the locus has a pole
+    ratio = np.abs(det) / np.where(size > 0, size, 1.0)
+    inner = np.flatnonzero((ratio[1:-1] < ratio[:-2]) & (ratio[1:-1] < ratio[2:])) + 1
+    for k in inner:
+        w = omega[max(k - 1, 0):k + 2]
+        fine = np.linspace(w[0], w[-1], 201)
+        _, _, c1, c2 = plane.terms(fine)
+        d = c1.real * c2.imag - c2.real * c1.imag
+        s = np.abs(c1) * np.abs(c2)
+        if np.min(np.abs(d) / np.where(s > 0, s, 1.0)) < 1e-6:
+            raise RegionError(stage, f"the boundary locus runs off to infinity near omega = "
+                                     f"{omega[k]:.4g} rad/s; choose {max_name} below it")
+
+
+@dataclass(frozen=True, eq=False)
+class Locus:
+    """The boundary points of one stage on ``omega = d, ..., omega_max``."""
+
+    omega: np.ndarray
+    g1: np.ndarray
+    g2: np.ndarray
+    omega_max: float
+    omega_max_auto: bool
+    step: float
+
+
+def locus(plane: GainPlane, step: float, omega_max: float | None = None, *,
+          stage: str = "stage", step_name: str = "step", max_name: str = "omega_max") -> Locus:
+    """Boundary points of the closed region: ``omega_max=None`` finds the first return."""
+    check_line(plane, stage)
+    step = check_positive(step_name, step)
+    auto = omega_max is None
+    if auto:
+        omega_max = first_return(plane, step, stage=stage)
+        if omega_max < step:
+            raise RegionError(stage, f"the locus returns to the real-root line at omega = "
+                                     f"{omega_max:g}, below the step {step:g}: the region is degenerate")
+    omega = omega_grid(step, omega_max, step_name=step_name, max_name=max_name)
+    g1, g2 = boundary(plane, omega)
+    if not auto:
+        _check_no_pole(plane, omega, g1, g2, stage, max_name)
+    if not (np.all(np.isfinite(g1)) and np.all(np.isfinite(g2))):
+        raise RegionError(stage, "the boundary locus runs to infinity inside the frequency range "
+                                 f"(choose a smaller {max_name})")
+    return Locus(omega, g1, g2, float(omega_max), auto, step)

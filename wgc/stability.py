@@ -1,0 +1,457 @@
+"""Exact stability of the delayed loop, decided on the quasi-polynomial itself.
+
+``Delta(s) = A(s) + B(s) e^{-tau s}`` with ``deg B < deg A = n`` (retarded type).
+
+* **Count** (decides stability): the argument principle on the imaginary axis,
+  ``Z = n/2 - (1/pi) Delta_arg_{omega in [0, inf)} Delta(j omega)``. Every root with
+  ``Re s >= 0`` satisfies ``|A(s)| <= |B(s)|``, so all of them lie in ``|s| <= R`` with
+  ``R`` the positive root of ``|a_n| r^n - sum_{i<n} (|a_i| + |b_i|) r^i``; beyond ``R``
+  the phase of ``1 + B e^{-tau s}/A`` stays within ``(-pi/2, pi/2)``, so the tail of the
+  phase integral is known in closed form from the roots of ``A``. The phase on ``[0, R]``
+  is tracked on a grid refined until every step turns by less than ``pi/4``.
+* **Roots**: the rightmost characteristic roots from a Chebyshev collocation of the
+  delay equation's infinitesimal generator (Breda, Maset and Vermiglio, SIAM J. Sci.
+  Comput. 27, 2005), each Newton-refined on the exact quasi-polynomial.
+* **Maps**: D-decomposition. In a gain plane the root count changes only across the
+  boundary locus (all its branches) and the real-root line; the plane is cut along them
+  and each connected piece is labelled by one exact count at its innermost cell.
+
+No Pade approximation and no Hurwitz test decides anything here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from .errors import ParameterError
+from .limits import MAX_MAP_SIDE
+from .locus import boundary
+from .loop import GainPlane, QuasiPolynomial
+
+__all__ = ["StabilityReport", "analyze", "rhp_count", "rhp_counts", "rightmost_roots",
+           "root_bound", "StabilityMap", "stability_map"]
+
+_MAX_TURN = np.pi / 4
+
+
+def root_bound(a: np.ndarray, b: np.ndarray) -> float:
+    """``R``: every root of ``A + B e^{-tau s}`` with ``Re s >= 0`` has ``|s| <= R``.
+
+    ``a``, ``b`` may be coefficient magnitudes already (upper bounds of ``|b_i|``).
+    """
+    a = np.abs(np.asarray(a, dtype=float))
+    b = np.abs(np.asarray(b, dtype=float))
+    n = len(a) - 1
+    low = a.copy()
+    low[len(a) - len(b):] += b
+    p = -low
+    p[0] = a[0]
+    r = np.roots(p)
+    r = r[(np.abs(r.imag) < 1e-9 * (1 + np.abs(r))) & (r.real > 0)].real
+    # Descartes: exactly one positive root; 1.01 keeps the tail strictly inside |B/A| < 1
+    return float(1.01 * r.max()) if r.size and n > 0 else 1.0
+
+
+def _base_grid(radius: float, tau: float) -> np.ndarray:
+    """A grid on [0, radius] fine at low frequency, and fine enough for e^{-j tau omega}."""
+    fine_end = min(radius, 60.0)
+    step_delay = np.pi / (8 * tau) if tau > 0 else np.inf
+    coarse = max(min(0.5, step_delay), radius / 20000)
+    parts = [np.linspace(0.0, fine_end, max(int(fine_end / min(0.05, step_delay)), 8) + 1)]
+    if radius > fine_end:
+        parts.append(np.linspace(fine_end, radius, max(int((radius - fine_end) / coarse), 4) + 1)[1:])
+    return np.concatenate(parts)
+
+
+def _phase_sum(f, omega: np.ndarray, values: np.ndarray) -> float:
+    """Continuous phase change of ``f(j omega)`` along ``omega`` (refined where it turns)."""
+    turn = np.angle(values[1:] / values[:-1])
+    for _ in range(6):
+        bad = np.flatnonzero(np.abs(turn) > _MAX_TURN)
+        if bad.size == 0:
+            break
+        pieces = []
+        for k in bad:
+            sub = np.linspace(omega[k], omega[k + 1], 17)
+            v = f(sub)
+            pieces.append(np.angle(v[1:] / v[:-1]).sum())
+        # replace each bad interval by its refined sum, then recheck the refined pieces
+        turn = turn.copy()
+        turn[bad] = pieces
+        # a refined interval can still hide a fast turn; refine its pieces next round
+        if np.all(np.abs(turn[bad]) < np.pi):
+            break
+    return float(turn.sum())
+
+
+def _tail_phase(a: np.ndarray, a_roots: np.ndarray, value_a_ratio: complex, radius: float) -> float:
+    """Phase change of Delta(j omega) on [radius, inf): that of A plus the bounded factor."""
+    arg_a = np.sum(np.pi / 2 - np.angle(1j * radius - a_roots))
+    return float(arg_a - np.angle(value_a_ratio))
+
+
+def _count(qp: QuasiPolynomial, b_bound: np.ndarray | None = None) -> tuple[float, float]:
+    """(continuous root count, radius used) by the argument principle."""
+    n = qp.degree
+    radius = root_bound(qp.a, qp.b if b_bound is None else b_bound)
+    omega = _base_grid(radius, qp.tau)
+    values = qp(1j * omega)
+    if np.any(values == 0):
+        return np.nan, radius
+    phase = _phase_sum(lambda w: qp(1j * w), omega, values)
+    a_roots = np.roots(qp.a)
+    s_end = 1j * radius
+    ratio = values[-1] / np.polyval(qp.a, s_end)
+    phase += _tail_phase(qp.a, a_roots, ratio, radius)
+    return n / 2 - phase / np.pi, radius
+
+
+def rhp_count(qp: QuasiPolynomial) -> int:
+    """Number of roots with ``Re s > 0`` (``-1`` if a root sits on the imaginary axis)."""
+    z, _ = _count(qp)
+    if not np.isfinite(z) or abs(z - round(z)) > 0.2:
+        return -1
+    return int(round(z))
+
+
+def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
+    """Vectorised :func:`rhp_count` for many gain pairs of one plane (a second,
+    independent method next to the map; also used to label the map's pieces)."""
+    g1 = np.atleast_1d(np.asarray(g1, dtype=float))
+    g2 = np.atleast_1d(np.asarray(g2, dtype=float))
+    out = np.empty(g1.shape, dtype=int)
+    if g1.size == 0:
+        return out
+    bmag = (np.abs(_pad(plane.b0, plane)) + np.abs(g1).max() * np.abs(_pad(plane.b1, plane))
+            + np.abs(g2).max() * np.abs(_pad(plane.b2, plane)))
+    radius = root_bound(plane.a, bmag)
+    omega = _base_grid(radius, plane.tau)
+    a, b0, b1, b2 = plane.terms(omega)
+    values = (a + b0)[None, :] + g1[:, None] * b1[None, :] + g2[:, None] * b2[None, :]
+    turn = np.angle(values[:, 1:] / values[:, :-1])
+    a_roots = np.roots(plane.a)
+    arg_a = np.sum(np.pi / 2 - np.angle(1j * radius - a_roots))
+    ratio = values[:, -1] / a[-1]
+    n = len(plane.a) - 1
+    for i in range(g1.size):
+        if np.any(np.abs(turn[i]) > _MAX_TURN) or np.any(values[i] == 0):
+            out[i] = rhp_count(plane.quasi_polynomial(g1[i], g2[i]))
+            continue
+        z = n / 2 - (turn[i].sum() + arg_a - np.angle(ratio[i])) / np.pi
+        out[i] = int(round(z)) if abs(z - round(z)) < 0.2 else -1
+    return out
+
+
+def _pad(p, plane: GainPlane) -> np.ndarray:
+    p = np.asarray(p, dtype=float)
+    width = max(len(plane.b0), len(plane.b1), len(plane.b2))
+    return np.concatenate([np.zeros(width - len(p)), p])
+
+
+# -- rightmost roots ---------------------------------------------------------------------
+def _cheb(m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev points and differentiation matrix on [-1, 1] (Trefethen, Spectral Methods
+    in MATLAB, cheb.m)."""
+    x = np.cos(np.pi * np.arange(m + 1) / m)
+    c = np.ones(m + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** np.arange(m + 1)
+    dx = x[:, None] - x[None, :]
+    d = np.outer(c, 1 / c) / (dx + np.eye(m + 1))
+    d -= np.diag(d.sum(axis=1))
+    return x, d
+
+
+def _generator_eigenvalues(qp: QuasiPolynomial, m: int) -> np.ndarray:
+    a = qp.a / qp.a[0]
+    b = np.concatenate([np.zeros(len(qp.a) - len(qp.b)), qp.b]) / qp.a[0]
+    n = len(a) - 1
+    # frequency scaling keeps the companion matrices balanced: s = scale * p
+    scale = max(abs(a[-1]) ** (1 / n), 1e-3) if a[-1] != 0 else max(np.abs(a[1:]).max() ** (1 / n), 1.0)
+    powers = scale ** np.arange(n, -1, -1)
+    a_s, b_s = a / powers * scale ** n, b / powers * scale ** n
+    a_s /= a_s[0]
+    b_s /= a[0] if a[0] else 1.0
+    l0 = np.zeros((n, n))
+    l0[:-1, 1:] = np.eye(n - 1)
+    l0[-1] = -a_s[:0:-1]
+    l1 = np.zeros((n, n))
+    l1[-1] = -b_s[:0:-1]
+    if qp.tau == 0:
+        return np.linalg.eigvals(l0 + l1) * scale
+    tau_s = qp.tau * scale
+    _, d = _cheb(m)
+    d *= 2 / tau_s
+    big = np.kron(d, np.eye(n))
+    big[:n] = 0.0
+    big[:n, :n] = l0
+    big[:n, -n:] += l1
+    return np.linalg.eigvals(big) * scale
+
+
+def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+    s = s.astype(complex)
+    for _ in range(iterations):
+        with np.errstate(all="ignore"):
+            step = qp(s) / qp.derivative(s)
+        step[~np.isfinite(step)] = 0
+        s = s - step
+        if np.all(np.abs(step) <= 1e-13 * (1 + np.abs(s))):
+            break
+    with np.errstate(all="ignore"):
+        residual = np.abs(qp(s)) / qp.terms_magnitude(s)
+    return s, residual
+
+
+def rightmost_roots(qp: QuasiPolynomial, count: int = 6, *, collocation: int | None = None) -> np.ndarray:
+    """The ``count`` rightmost roots (upper half plane and real ones), Newton-refined."""
+    radius = root_bound(qp.a, qp.b)
+    if collocation is None:
+        collocation = _collocation(qp)
+    seeds = _generator_eigenvalues(qp, collocation)
+    # the collocation's spurious eigenvalues are large; right-half-plane roots have |s| <= R
+    seeds = seeds[np.isfinite(seeds) & (np.abs(seeds) <= 1.5 * radius + 10)]
+    seeds = seeds[seeds.imag >= -1e-9 * (1 + np.abs(seeds))]
+    seeds = seeds[np.argsort(-seeds.real)][: max(6 * count, 24)]
+    roots, residual = _newton(qp, seeds)
+    roots = roots[residual < 1e-8]
+    roots = np.where(np.abs(roots.imag) < 1e-9 * (1 + np.abs(roots)), roots.real + 0j, roots)
+    roots = roots[roots.imag >= 0]
+    keep: list[complex] = []
+    for r in roots[np.argsort(-roots.real)]:
+        if all(abs(r - k) > 1e-7 * (1 + abs(r)) for k in keep):
+            keep.append(r)
+    return np.array(keep[:count], dtype=complex)
+
+
+def _collocation(qp: QuasiPolynomial) -> int:
+    return int(np.clip(np.ceil(0.5 * qp.tau * root_bound(qp.a, qp.b)) + 8, 10, 160))
+
+
+def _pade_seeds(qp: QuasiPolynomial, order: int = 10) -> np.ndarray:
+    """Root *estimates* from ``e^{-tau s} ~ P(-tau s)/P(tau s)`` (Pade); refined, never trusted."""
+    if qp.tau == 0:
+        return np.roots(np.polyadd(qp.a, qp.b))
+    j = np.arange(order + 1)
+    from math import factorial
+    c = np.array([factorial(2 * order - k) * factorial(order)
+                  / (factorial(2 * order) * factorial(k) * factorial(order - k)) for k in j])
+    p_pos = (c * qp.tau ** j)[::-1]                 # P(tau s), highest power first
+    p_neg = (c * (-qp.tau) ** j)[::-1]              # P(-tau s)
+    return np.roots(np.polyadd(np.polymul(qp.a, p_pos), np.polymul(qp.b, p_neg)))
+
+
+def shifted(qp: QuasiPolynomial, sigma: float) -> QuasiPolynomial:
+    """``Delta(s + sigma)``: its right-half-plane roots are the roots of ``Delta`` with
+    ``Re s > sigma``."""
+    shift = np.poly1d([1.0, sigma])
+    a = np.poly1d(qp.a)(shift).coeffs
+    b = np.poly1d(qp.b)(shift).coeffs * np.exp(-qp.tau * sigma)
+    return QuasiPolynomial(a, b, qp.tau)
+
+
+def _refine(qp: QuasiPolynomial, seeds: np.ndarray, count: int) -> np.ndarray:
+    seeds = seeds[np.isfinite(seeds)]
+    seeds = seeds[seeds.imag >= -1e-9 * (1 + np.abs(seeds))]
+    roots, residual = _newton(qp, seeds)
+    roots = roots[residual < 1e-8]
+    roots = np.where(np.abs(roots.imag) < 1e-9 * (1 + np.abs(roots)), roots.real + 0j, roots)
+    roots = roots[roots.imag >= 0]
+    keep: list[complex] = []
+    for r in roots[np.argsort(-roots.real)]:
+        if all(abs(r - k) > 1e-7 * (1 + abs(r)) for k in keep):
+            keep.append(r)
+    return np.array(keep[:count], dtype=complex)
+
+
+def _certified(qp: QuasiPolynomial, roots: np.ndarray, z: int) -> bool:
+    """True when no root lies right of the rightmost found one (argument principle on the
+    shifted quasi-polynomial) and the found roots account for the right-half-plane count."""
+    if roots.size == 0:
+        return False
+    seen = int(np.sum(np.where(roots.imag > 0, 2, 1)[roots.real > 0]))
+    if z >= 0 and seen != z:
+        return False
+    sigma = float(roots.real.max())
+    margin = 1e-6 * (1 + abs(sigma)) + 1e-9 * (1 + np.abs(roots).max())
+    return rhp_count(shifted(qp, sigma + margin)) == 0
+
+
+@dataclass(frozen=True, eq=False)
+class StabilityReport:
+    """Stability of one quasi-polynomial."""
+
+    stable: bool
+    rhp_roots: int
+    spectral_abscissa: float
+    rightmost_roots: np.ndarray
+
+    def as_dict(self) -> dict:
+        return {
+            "stable": bool(self.stable),
+            "rhp_roots": int(self.rhp_roots),
+            "spectral_abscissa": float(self.spectral_abscissa),
+            "rightmost_roots": [[float(r.real), float(r.imag)] for r in self.rightmost_roots],
+        }
+
+
+def analyze(qp: QuasiPolynomial, count: int = 6) -> StabilityReport:
+    """Exact stability of ``qp``: RHP root count (argument principle), spectral abscissa and
+    the rightmost roots (collocation seeds, Newton-refined), cross-checked against each
+    other; the count decides."""
+    z = rhp_count(qp)
+    roots = _refine(qp, _pade_seeds(qp), count)
+    certified = _certified(qp, roots, z)
+    m = _collocation(qp)
+    for _ in range(3):
+        if certified:
+            break
+        roots = rightmost_roots(qp, count, collocation=m)
+        certified = _certified(qp, roots, z)
+        m = min(2 * m, 320)
+    abscissa = float(roots.real.max()) if roots.size else -np.inf
+    # a root on the imaginary axis (to rounding) is not stable
+    marginal = abscissa > -1e-9 * (1 + (np.abs(roots).max() if roots.size else 0))
+    return StabilityReport(stable=(z == 0 and not marginal), rhp_roots=z, spectral_abscissa=abscissa,
+                           rightmost_roots=roots)
+
+
+# -- stability maps ----------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class StabilityMap:
+    """Right-half-plane root counts on a grid of cell centres of one gain plane.
+
+    ``rhp[i, j]`` belongs to ``(g1[j], g2[i])`` (rows are the vertical gain, as a heatmap's
+    ``z``). ``branches`` holds every piece of the boundary locus inside the window as
+    ``(g1, g2, omega)`` polylines separated by NaN.
+    """
+
+    g1: np.ndarray
+    g2: np.ndarray
+    rhp: np.ndarray
+    boundary_cells: np.ndarray
+    branches: tuple[np.ndarray, np.ndarray, np.ndarray]
+    tests: int
+
+    @property
+    def stable(self) -> np.ndarray:
+        return self.rhp == 0
+
+
+def _check_window(name: str, lim) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in lim)
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"must be a pair (low, high), got {lim!r}") from None
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise ParameterError(name, f"must be finite with low < high, got {lim!r}")
+    return lo, hi
+
+
+def _branches(plane: GainPlane, box: tuple[float, float, float, float], cell: tuple[float, float],
+              omega_end: float):
+    """Dense samples of all locus branches that can reach the window, with NaN breaks."""
+    x0, x1, y0, y1 = box
+    dx, dy = cell
+    omega = np.linspace(omega_end / 40000, omega_end, 40000)
+    for _ in range(4):
+        g1, g2 = boundary(plane, omega)
+        u, v = (g1 - x0) / dx, (g2 - y0) / dy
+        nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
+        inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2)
+        inside &= np.isfinite(u) & np.isfinite(v)
+        touch = inside[1:] | inside[:-1]
+        length = np.hypot(np.diff(u), np.diff(v))
+        long = touch & ~(length < 0.5)
+        if not long.any():
+            break
+        k = np.flatnonzero(long)
+        pieces = np.minimum(np.ceil(np.nan_to_num(length[k], nan=64, posinf=64) / 0.4), 64).astype(int)
+        extra = np.concatenate([np.linspace(omega[i], omega[i + 1], p + 1)[1:-1]
+                                for i, p in zip(k, pieces)])
+        omega = np.union1d(omega, extra)
+    g1, g2 = boundary(plane, omega)
+    u, v = (g1 - x0) / dx, (g2 - y0) / dy
+    nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
+    inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2) & np.isfinite(u) & np.isfinite(v)
+    length = np.hypot(np.diff(u), np.diff(v))
+    # a segment still long after refinement jumps across a pole of the locus: a break
+    joined = inside[1:] & inside[:-1] & (length < 1.0)
+    return omega, g1, g2, inside, joined
+
+
+def stability_map(plane: GainPlane, g1_lim, g2_lim, shape=(150, 150)) -> StabilityMap:
+    """Exact stability map of a gain plane by D-decomposition (see the module docstring).
+
+    ``shape`` is ``(n1, n2)``: cells along ``g1`` (horizontal) and ``g2`` (vertical).
+    """
+    x0, x1 = _check_window("g1_lim", g1_lim)
+    y0, y1 = _check_window("g2_lim", g2_lim)
+    try:
+        n1, n2 = (int(v) for v in shape)
+    except (TypeError, ValueError):
+        raise ParameterError("shape", f"must be two integers, got {shape!r}") from None
+    if not (2 <= n1 <= MAX_MAP_SIDE and 2 <= n2 <= MAX_MAP_SIDE):
+        raise ParameterError("shape", f"each side must be between 2 and {MAX_MAP_SIDE}, got {shape!r}")
+    dx, dy = (x1 - x0) / n1, (y1 - y0) / n2
+    g1 = x0 + dx * (np.arange(n1) + 0.5)
+    g2 = y0 + dy * (np.arange(n2) + 0.5)
+
+    gmax1, gmax2 = max(abs(x0), abs(x1)), max(abs(y0), abs(y1))
+    bmag = (np.abs(_pad(plane.b0, plane)) + gmax1 * np.abs(_pad(plane.b1, plane))
+            + gmax2 * np.abs(_pad(plane.b2, plane)))
+    omega_end = root_bound(plane.a, bmag)
+    omega, bx, by, inside, joined = _branches(plane, (x0, x1, y0, y1), (dx, dy), omega_end)
+
+    marked = np.zeros((n2, n1), dtype=bool)
+    # the locus: every sample, plus the midpoints of joined segments
+    px = np.concatenate([bx[inside], 0.5 * (bx[:-1] + bx[1:])[joined]])
+    py = np.concatenate([by[inside], 0.5 * (by[:-1] + by[1:])[joined]])
+    # the real-root line c1 g1 + c2 g2 + c0 = 0
+    c1, c2, c0 = plane.real_root_line()
+    if abs(c2) >= abs(c1):
+        t = np.linspace(x0, x1, 8 * n1)
+        lx, ly = t, -(c0 + c1 * t) / c2
+    else:
+        t = np.linspace(y0, y1, 8 * n2)
+        lx, ly = -(c0 + c2 * t) / c1, t
+    px, py = np.concatenate([px, lx]), np.concatenate([py, ly])
+    j = np.floor((px - x0) / dx).astype(np.int64, copy=False) if px.size else np.zeros(0, int)
+    i = np.floor((py - y0) / dy).astype(np.int64, copy=False) if py.size else np.zeros(0, int)
+    ok = (i >= 0) & (i < n2) & (j >= 0) & (j < n1)
+    marked[i[ok], j[ok]] = True
+
+    labels, count = ndimage.label(~marked)
+    rhp = np.full((n2, n1), -1, dtype=int)
+    tests = 0
+    if count:
+        depth = ndimage.distance_transform_edt(~marked)
+        centres = ndimage.maximum_position(depth, labels, index=np.arange(1, count + 1))
+        ci = np.array([c[0] for c in centres])
+        cj = np.array([c[1] for c in centres])
+        counts = rhp_counts(plane, g1[cj], g2[ci])
+        tests = count
+        lookup = np.concatenate([[-1], counts])
+        rhp = lookup[labels]
+        if marked.any():
+            _, (ni, nj) = ndimage.distance_transform_edt(marked, return_indices=True)
+            rhp[marked] = rhp[ni[marked], nj[marked]]
+    else:  # every cell touches the boundary: test them all
+        gx, gy = np.meshgrid(g1, g2)
+        rhp = rhp_counts(plane, gx.ravel(), gy.ravel()).reshape(n2, n1)
+        tests = rhp.size
+
+    keep = inside.copy()
+    bx_plot = np.where(keep, bx, np.nan)
+    by_plot = np.where(keep, by, np.nan)
+    # NaN breaks where a segment is not joined
+    cut = np.flatnonzero(~joined)
+    bx_plot = np.insert(bx_plot, cut + 1, np.nan)
+    by_plot = np.insert(by_plot, cut + 1, np.nan)
+    om_plot = np.insert(np.where(keep, omega, np.nan), cut + 1, np.nan)
+    good = ~(np.isnan(bx_plot) & np.concatenate([[True], np.isnan(bx_plot[:-1])]))
+    return StabilityMap(g1=g1, g2=g2, rhp=rhp, boundary_cells=marked,
+                        branches=(bx_plot[good], by_plot[good], om_plot[good]), tests=tests)
