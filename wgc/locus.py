@@ -18,7 +18,7 @@ from .errors import ParameterError, RegionError, check_positive
 from .limits import MAX_GRID_POINTS, MAX_OMEGA_SEARCH_RAD_S
 from .loop import GainPlane
 
-__all__ = ["boundary", "real_root_residual", "omega_grid", "first_return", "Locus", "locus"]
+__all__ = ["boundary", "poles", "real_root_residual", "omega_grid", "first_return", "Locus", "locus"]
 
 
 def boundary(plane: GainPlane, omega) -> tuple[np.ndarray, np.ndarray]:
@@ -71,7 +71,12 @@ def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
     """
     check_line(plane, stage)
     step = check_positive("step", step)
+    # the scan only brackets the return (brentq then finds it exactly): a grid finer than
+    # search_max / MAX_GRID_POINTS adds nothing
+    step = max(step, search_max / MAX_GRID_POINTS)
     total = int(min(search_max / step, MAX_GRID_POINTS))
+    pole = poles(plane)
+    pole = pole[0] if pole.size else np.inf
 
     def f(w):
         x, y = boundary(plane, np.array([w]))
@@ -100,15 +105,20 @@ def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
                 ref = sign[k]
                 continue
             lo, hi = omega[k], omega[k + 1]
+            if lo >= pole or (lo < pole < hi):
+                break
             root = brentq(f, lo, hi, xtol=1e-12, rtol=1e-12)
             x, y = boundary(plane, np.array([root]))
             span = abs(r[k]) + abs(r[k + 1])
             # a true return: finite point, the residual passes continuously through zero
             if np.isfinite(x[0]) and np.isfinite(y[0]) and span < 1e3 * max(scale, 1.0) * (1 + hi):
                 return float(root)
-            raise RegionError(stage, f"the boundary locus runs off to infinity near omega = "
-                                     f"{root:.4g} rad/s before it returns to the real-root line: "
-                                     f"the region is not closed")
+            raise RegionError(stage, f"the boundary locus jumps near omega = {root:.4g} rad/s "
+                                     f"before it returns to the real-root line: the region is not closed")
+        if omega[-1] >= pole:
+            raise RegionError(stage, f"the boundary locus runs off to infinity at omega = {pole:.4g} "
+                                     f"rad/s before it returns to the real-root line: the region is "
+                                     f"not closed")
         begin, chunk = end, chunk * 2
     if ref == 0:
         raise RegionError(stage, "the boundary locus is not defined on the frequency grid")
@@ -116,24 +126,38 @@ def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
                              f"below omega = {step * total:g} rad/s")
 
 
-def _check_no_pole(plane, omega, g1, g2, stage, max_name):
-    """Raise where the locus jumps through infinity between two grid points (a zero of the
-    2x2 determinant): beyond it the points do not bound one region."""
-    _, _, b1, b2 = plane.terms(omega)
-    det = b1.real * b2.imag - b2.real * b1.imag
-    size = np.abs(b1) * np.abs(b2)
-    # |det| dips to (near) zero between samples where the locus has a pole
-    ratio = np.abs(det) / np.where(size > 0, size, 1.0)
-    inner = np.flatnonzero((ratio[1:-1] < ratio[:-2]) & (ratio[1:-1] < ratio[2:])) + 1
-    for k in inner:
-        w = omega[max(k - 1, 0):k + 2]
-        fine = np.linspace(w[0], w[-1], 201)
-        _, _, c1, c2 = plane.terms(fine)
-        d = c1.real * c2.imag - c2.real * c1.imag
-        s = np.abs(c1) * np.abs(c2)
-        if np.min(np.abs(d) / np.where(s > 0, s, 1.0)) < 1e-6:
-            raise RegionError(stage, f"the boundary locus runs off to infinity near omega = "
-                                     f"{omega[k]:.4g} rad/s; choose {max_name} below it")
+def _in_omega(p: np.ndarray) -> np.ndarray:
+    """Coefficients (in omega) of ``p(j omega)``, highest power first."""
+    n = len(p) - 1
+    return np.asarray(p, dtype=complex) * (1j ** np.arange(n, -1, -1))
+
+
+def poles(plane: GainPlane) -> np.ndarray:
+    """Frequencies ``omega > 0`` where the 2x2 system is singular and the locus runs off to
+    infinity. The delay cancels in ``det = Im(conj(B1(j w)) B2(j w))``, a real polynomial in
+    omega; its positive real roots (double ones included) are the poles."""
+    prod = np.polymul(np.conj(_in_omega(plane.b1)), _in_omega(plane.b2))
+    det = _trim_real(prod.imag)
+    if len(det) < 2:
+        return np.zeros(0)
+    r = np.roots(det)
+    scale = 1 + np.abs(r)
+    r = r[(np.abs(r.imag) < 1e-5 * scale) & (r.real > 1e-9 * scale)].real
+    return np.unique(np.round(r, 9))
+
+
+def _trim_real(p: np.ndarray) -> np.ndarray:
+    tol = 1e-12 * np.abs(p).max() if p.size and np.abs(p).max() > 0 else 0
+    nz = np.flatnonzero(np.abs(p) > tol)
+    return p[nz[0]:] if nz.size else np.zeros(1)
+
+
+def _check_no_pole(plane, omega_max, stage, max_name):
+    inside = poles(plane)
+    inside = inside[inside <= omega_max]
+    if inside.size:
+        raise RegionError(stage, f"the boundary locus runs off to infinity at omega = "
+                                 f"{inside[0]:.4g} rad/s; choose {max_name} below it")
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,7 +186,7 @@ def locus(plane: GainPlane, step: float, omega_max: float | None = None, *,
     omega = omega_grid(step, omega_max, step_name=step_name, max_name=max_name)
     g1, g2 = boundary(plane, omega)
     if not auto:
-        _check_no_pole(plane, omega, g1, g2, stage, max_name)
+        _check_no_pole(plane, omega_max, stage, max_name)
     if not (np.all(np.isfinite(g1)) and np.all(np.isfinite(g2))):
         raise RegionError(stage, "the boundary locus runs to infinity inside the frequency range "
                                  f"(choose a smaller {max_name})")
