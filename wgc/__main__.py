@@ -9,8 +9,13 @@ import sys
 
 from ._cli_common import Parser, add_model_args, dump_json, model_from_args, number, omega_max_arg
 
-#: commands that live in their own modules: name -> module with add_parser(sub) and run(args)
-EXTRA_COMMANDS = ("_cli_simulate", "_cli_sweep", "_cli_optimize")
+#: commands that live in their own modules, each with ``add_parser(subparsers)`` (adds the
+#: sub-commands named here) and ``run(args) -> int``
+EXTRA_COMMANDS = {
+    "_cli_simulate": ("simulate",),
+    "_cli_sweep": ("sweep", "delay-margin"),
+    "_cli_optimize": ("optimize",),
+}
 
 
 def _design_args(p):
@@ -162,14 +167,15 @@ def build_parser() -> tuple[Parser, dict]:
     p.add_argument("--repeat", type=int, default=20)
     p.add_argument("--json", action="store_true")
     handlers["bench"] = cmd_bench
-    for name in EXTRA_COMMANDS:
+    for name, commands in EXTRA_COMMANDS.items():
         try:
             module = importlib.import_module(f".{name}", __package__)
         except ModuleNotFoundError as e:
             if e.name != f"{__package__}.{name}":
                 raise
             continue
-        for command in module.add_parser(sub):
+        module.add_parser(sub)
+        for command in commands:
             handlers[command] = module.run
     return parser, handlers
 
