@@ -71,6 +71,10 @@ class QuasiPolynomial:
             raise ParameterError("gains", "the characteristic equation must be retarded (deg B < deg A)")
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
+        # Delta'(s) = A'(s) + (B'(s) - tau B(s)) e^{-tau s}
+        object.__setattr__(self, "_da", np.polyder(a) if len(a) > 1 else np.zeros(1))
+        object.__setattr__(self, "_db", np.polysub(np.polyder(b) if len(b) > 1 else np.zeros(1),
+                                                   self.tau * b))
 
     @property
     def degree(self) -> int:
@@ -82,10 +86,7 @@ class QuasiPolynomial:
 
     def derivative(self, s):
         s = np.asarray(s, dtype=complex)
-        e = np.exp(-self.tau * s)
-        db = np.polyval(np.polyder(self.b), s) if len(self.b) > 1 else 0.0
-        return (np.polyval(np.polyder(self.a), s)
-                + (db - self.tau * np.polyval(self.b, s)) * e)
+        return np.polyval(self._da, s) + np.polyval(self._db, s) * np.exp(-self.tau * s)
 
     def terms_magnitude(self, s):
         """``|A(s)| + |B(s) e^{-tau s}|``: the scale against which a residual is small."""

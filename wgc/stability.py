@@ -192,14 +192,19 @@ def _generator_eigenvalues(qp: QuasiPolynomial, m: int) -> np.ndarray:
     return np.linalg.eigvals(big) * scale
 
 
-def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 40) -> tuple[np.ndarray, np.ndarray]:
+def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
     s = s.astype(complex)
+    active = np.ones(s.shape, dtype=bool)
     for _ in range(iterations):
+        x = s[active]
         with np.errstate(all="ignore"):
-            step = qp(s) / qp.derivative(s)
-        step[~np.isfinite(step)] = 0
-        s = s - step
-        if np.all(np.abs(step) <= 1e-13 * (1 + np.abs(s))):
+            step = qp(x) / qp.derivative(x)
+        bad = ~np.isfinite(step)
+        step[bad] = 0
+        s[active] = x - step
+        done = bad | (np.abs(step) <= 1e-13 * (1 + np.abs(x)))
+        active[np.flatnonzero(active)[done]] = False
+        if not active.any():
             break
     with np.errstate(all="ignore"):
         residual = np.abs(qp(s)) / qp.terms_magnitude(s)
@@ -244,13 +249,21 @@ def _pade_seeds(qp: QuasiPolynomial, order: int = 10) -> np.ndarray:
     return np.roots(np.polyadd(np.polymul(qp.a, p_pos), np.polymul(qp.b, p_neg)))
 
 
+def _taylor_shift(p: np.ndarray, sigma: float) -> np.ndarray:
+    """Coefficients of ``p(s + sigma)`` (repeated synthetic division), highest power first."""
+    c = np.array(p, dtype=float)
+    n = len(c)
+    for k in range(n - 1):
+        for j in range(1, n - k):
+            c[j] += sigma * c[j - 1]
+    return c
+
+
 def shifted(qp: QuasiPolynomial, sigma: float) -> QuasiPolynomial:
     """``Delta(s + sigma)``: its right-half-plane roots are the roots of ``Delta`` with
     ``Re s > sigma``."""
-    shift = np.poly1d([1.0, sigma])
-    a = np.poly1d(qp.a)(shift).coeffs
-    b = np.poly1d(qp.b)(shift).coeffs * np.exp(-qp.tau * sigma)
-    return QuasiPolynomial(a, b, qp.tau)
+    return QuasiPolynomial(_taylor_shift(qp.a, sigma),
+                           _taylor_shift(qp.b, sigma) * np.exp(-qp.tau * sigma), qp.tau)
 
 
 def _refine(qp: QuasiPolynomial, seeds: np.ndarray, count: int) -> np.ndarray:

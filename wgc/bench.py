@@ -1,0 +1,60 @@
+"""The benchmark behind ``python -m wgc bench``: medians of the functions the app calls.
+
+Timings are medians over ``repeat`` runs after one warm-up, with every cache cleared
+before each run, so each run does the full work.
+"""
+
+from __future__ import annotations
+
+import importlib
+import statistics
+import time
+
+__all__ = ["median_ms", "run"]
+
+
+def median_ms(fn, repeat: int = 20, setup=None) -> float:
+    """Median wall time of ``fn()`` in ms (``setup()`` runs untimed before each call)."""
+    if setup:
+        setup()
+    fn()  # warm-up
+    times = []
+    for _ in range(repeat):
+        if setup:
+            setup()
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return round(1e3 * statistics.median(times), 3)
+
+
+def _clear_caches():
+    from . import design as design_module
+
+    for f in (design_module.design_pd, design_module.design_pi, design_module._map_cached):
+        f.cache_clear()
+
+
+def run(repeat: int = 20) -> dict:
+    from .car import QuarterCar
+    from .design import design, plane_window
+    from .loop import pd_plane
+    from .stability import stability_map
+
+    car = QuarterCar()
+    out = {"repeat": repeat}
+    out["design_ms"] = median_ms(lambda: design(car), repeat, _clear_caches)
+    d = design(car)
+    plane = pd_plane(car, 0.1)
+    window = plane_window(d.pd)
+    out["stability_map_150_ms"] = median_ms(lambda: stability_map(plane, *window, (150, 150)), repeat)
+    # later issues add their stages here (simulation, full recompute, baselines)
+    for name in ("_bench_simulation", "_bench_app"):
+        try:
+            extra = importlib.import_module(f".{name}", __package__)
+        except ModuleNotFoundError as e:
+            if e.name != f"{__package__}.{name}":
+                raise
+            continue
+        out.update(extra.run(repeat))
+    return out
