@@ -8,6 +8,14 @@ from dash import html
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard")
 server = app.server
 
+
+
+@server.route("/healthz")
+def healthz():
+    """Cheap liveness probe for the container's HEALTHCHECK."""
+    return {"status": "ok"}
+
+
 app.layout = html.Div([html.H1("WGC dashboard"), dash.page_container])
 
 if __name__ == "__main__":
