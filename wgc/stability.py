@@ -369,26 +369,30 @@ def _branches(plane: GainPlane, box: tuple[float, float, float, float], cell: tu
     """Dense samples of all locus branches that can reach the window, with NaN breaks."""
     x0, x1, y0, y1 = box
     dx, dy = cell
-    omega = np.linspace(omega_end / 40000, omega_end, 40000)
-    for _ in range(4):
-        g1, g2 = boundary(plane, omega)
+    nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
+    omega = np.linspace(omega_end / 6000, omega_end, 6000)
+    g1, g2 = boundary(plane, omega)
+    for _ in range(8):
         u, v = (g1 - x0) / dx, (g2 - y0) / dy
-        nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
-        inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2)
-        inside &= np.isfinite(u) & np.isfinite(v)
-        touch = inside[1:] | inside[:-1]
-        length = np.hypot(np.diff(u), np.diff(v))
-        long = touch & ~(length < 0.5)
+        # a segment may cross the window even when both ends lie outside it: test its box
+        lo_u, hi_u = np.fmin(u[1:], u[:-1]), np.fmax(u[1:], u[:-1])
+        lo_v, hi_v = np.fmin(v[1:], v[:-1]), np.fmax(v[1:], v[:-1])
+        with np.errstate(invalid="ignore"):
+            touch = (hi_u > -2) & (lo_u < nx + 2) & (hi_v > -2) & (lo_v < ny + 2)
+            length = np.hypot(np.diff(u), np.diff(v))
+            long = touch & ~(length < 0.5)
         if not long.any():
             break
         k = np.flatnonzero(long)
         pieces = np.minimum(np.ceil(np.nan_to_num(length[k], nan=64, posinf=64) / 0.4), 64).astype(int)
         extra = np.concatenate([np.linspace(omega[i], omega[i + 1], p + 1)[1:-1]
                                 for i, p in zip(k, pieces)])
-        omega = np.union1d(omega, extra)
-    g1, g2 = boundary(plane, omega)
+        e1, e2 = boundary(plane, extra)
+        order = np.argsort(np.concatenate([omega, extra]), kind="stable")
+        omega = np.concatenate([omega, extra])[order]
+        g1 = np.concatenate([g1, e1])[order]
+        g2 = np.concatenate([g2, e2])[order]
     u, v = (g1 - x0) / dx, (g2 - y0) / dy
-    nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
     inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2) & np.isfinite(u) & np.isfinite(v)
     length = np.hypot(np.diff(u), np.diff(v))
     # a segment still long after refinement jumps across a pole of the locus: a break
