@@ -5,7 +5,7 @@ The app and the CLI both validate against these numbers; the README lists them.
 
 __all__ = [
     "MAX_GRID_POINTS", "MAX_OMEGA_SEARCH_RAD_S", "MAX_TAU_S", "MAX_MAP_SIDE",
-    "MAX_SAMPLES", "MAX_DURATION_S", "MIN_DT_S", "MAX_SPEED_MPS", "MAX_SWEEP_STEPS",
+    "MAX_SAMPLES", "MAX_DURATION_S", "MIN_DT_S", "MAX_DT_S", "MAX_SPEED_MPS", "MAX_SWEEP_STEPS",
     "MODEL_BOUNDS",
 ]
 
@@ -21,6 +21,8 @@ MAX_MAP_SIDE = 400
 MAX_SAMPLES = 2_000_000
 MAX_DURATION_S = 300.0
 MIN_DT_S = 1e-4
+#: coarser steps cannot carry the wheel-hop dynamics (about 10 Hz) or the road band
+MAX_DT_S = 1e-2
 MAX_SPEED_MPS = 100.0
 #: delay sweep
 MAX_SWEEP_STEPS = 201
