@@ -43,7 +43,7 @@ from .road import (DEFAULT_DT_S, DEFAULT_DURATION_S, DEFAULT_ROAD_CLASS, DEFAULT
                    RoadProfile, road_profile)
 
 __all__ = ["ALL_OUTPUTS", "Gains", "Simulation", "simulate", "rms", "improvement_pct", "psd",
-           "delay_steps"]
+           "default_nperseg", "delay_steps", "closed_loop_stability", "closed_loop_is_stable"]
 
 #: every simulated output: the plant's four and the actuator force fu (N)
 ALL_OUTPUTS = OUTPUTS + ("actuator_force",)
@@ -427,26 +427,18 @@ def _reference_recursion(car, gains, tau, n_filter, h, dt) -> np.ndarray:
 # stability (decided by the core, exactly, before any simulation)
 # ---------------------------------------------------------------------------------------
 
+def closed_loop_stability(car: QuarterCar, gains: Gains, tau: float,
+                          n_filter: float = DEFAULT_FILTER):
+    """Exact stability of ``1 + (C_PD + C_PI) Gp e^{-tau s} = 0``: the core's
+    :func:`wgc.stability.analyze` of :func:`wgc.loop.closed_loop` (a StabilityReport)."""
+    from .stability import analyze
+
+    return analyze(closed_loop(car, tau, gains.kf, gains.kd, gains.kp, gains.ki, n_filter))
+
+
 def closed_loop_is_stable(car: QuarterCar, gains: Gains, tau: float,
                           n_filter: float = DEFAULT_FILTER) -> bool:
-    """Exact stability of ``1 + (C_PD + C_PI) Gp e^{-tau s} = 0`` (:mod:`wgc.stability`)."""
-    qp = closed_loop(car, tau, gains.kf, gains.kd, gains.kp, gains.ki, n_filter)
-    try:
-        from .stability import analyze
-    except ImportError:  # TEMPORARY until wgc.stability lands on main: see _provisional_stable
-        return _provisional_stable(car, gains, tau, n_filter)
-    return bool(analyze(qp).stable)
-
-
-def _provisional_stable(car, gains, tau, n_filter, dt=1e-3) -> bool:
-    """TEMPORARY stand-in for wgc.stability (remove at merge): spectral radius of the
-    discrete FOH closed loop with the delay line, an O(dt^2) approximation."""
-    f, g, h_row, c6, d = _open_loop(car, gains, n_filter)
-    q = delay_steps(tau, dt) if tau else 0
-    if q == 0:
-        return bool(np.linalg.eigvals(f + np.outer(g[:, 1], h_row)).real.max() < 0)
-    phi_a = _augmented(f, g, h_row, c6, d, q, dt)[0]
-    return bool(np.abs(np.linalg.eigvals(phi_a)).max() < 1.0)
+    return bool(closed_loop_stability(car, gains, tau, n_filter).stable)
 
 
 # ---------------------------------------------------------------------------------------
@@ -477,6 +469,8 @@ class Simulation:
     gains: Gains
     car: QuarterCar = field(default_factory=QuarterCar)
     n_filter: float = DEFAULT_FILTER
+    #: the exact stability verdict (wgc.stability.StabilityReport) that decided ``stable``
+    stability: object = None
 
     @property
     def h_m(self) -> np.ndarray:
@@ -569,7 +563,8 @@ def simulate(car: QuarterCar, gains: Gains, *, tau: float = 0.1, road: RoadProfi
     dt = road.dt_s
     delay_steps(tau, dt)
 
-    stable = closed_loop_is_stable(car, gains, tau, n_filter)
+    report = closed_loop_stability(car, gains, tau, n_filter)
+    stable = bool(report.stable)
     h = road.h_m
     passive_columns, active_columns = _simulate(car, gains, tau, n_filter, h, dt, check=not stable,
                                                 active=stable or simulate_unstable)
@@ -593,4 +588,4 @@ def simulate(car: QuarterCar, gains: Gains, *, tau: float = 0.1, road: RoadProfi
                        for name in IMPROVED_OUTPUTS}
     return Simulation(t_s=road.t_s, road=road, passive=passive, active=active, stable=stable,
                       cut_at_s=cut_at_s, rms=rms_values, improvement_pct=improvement, tau=tau,
-                      gains=gains, car=car, n_filter=n_filter)
+                      gains=gains, car=car, n_filter=n_filter, stability=report)
