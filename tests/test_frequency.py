@@ -74,7 +74,7 @@ def test_delayed_response_to_one_tone_matches_simulation(f0):
     for name in ALL_OUTPUTS:
         expected = 0.01 * np.abs(h[name][0]) * np.cos(2 * np.pi * f0 * t[late] + np.angle(h[name][0]))
         scale = np.abs(expected).max()
-        assert np.abs(sim.active[name][late] - expected).max() < 2e-3 * scale, name
+        assert np.abs(sim.active[name][late] - expected).max() < 5e-4 * scale, name   # a 1 ms error in tau gives 6e-3
 
 
 def test_harmonic_sum_equals_band_integral_on_a_long_road():
