@@ -39,6 +39,10 @@ def test_tau_zero_matches_python_control_forced_response():
     passive = passive_simulate(CAR, road)
     for name in ALL_OUTPUTS[:4]:
         assert _relative(sim.passive[name], passive[name]) < 1e-9, name
+    # with a long delay the passive car comes out of the shared open-loop blocks
+    delayed = simulate(CAR, WGC, tau=0.1, road=road)
+    for name in ALL_OUTPUTS[:4]:
+        assert _relative(delayed.passive[name], passive[name]) < 1e-9, name
 
 
 @pytest.mark.parametrize("tau", [0.0, 0.001, 0.005, 0.023, 0.024, 0.037, 0.1, 0.25])

@@ -188,6 +188,21 @@ def _product(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.matmul(padded.reshape(stacked, chunk, inner), b).reshape(-1, b.shape[1])[:rows]
 
 
+def _carry(step: np.ndarray, drive: np.ndarray) -> np.ndarray:
+    """``x[0] = 0``, ``x[b + 1] = step @ x[b] + drive[b]``: all ``x[b]`` by doubling
+    (log2(blocks) products instead of a Python loop).  For a bounded ``step`` only (the
+    passive car, a stable loop): an unstable one goes through the checked loop."""
+    x = np.zeros_like(drive)
+    x[1:] = drive[:-1]
+    power = step
+    shift = 1
+    while shift < x.shape[0]:
+        x[shift:] += x[:-shift] @ power.T       # the product is formed before the update
+        power = power @ power
+        shift *= 2
+    return x
+
+
 class _Blocks:
     """Block form of a discrete FOH system with outputs ``y[k] = C x[k] + D v[k]``.
 
@@ -244,6 +259,8 @@ class _Blocks:
         """States at the block starts from rest; fewer rows if ``check`` and the state
         leaves ``_STATE_LIMIT`` (an unstable loop)."""
         drive = _product(windows, self.e_end.T)
+        if not check:
+            return _carry(self.phi_l, drive)
         out = np.empty((windows.shape[0], self.n))
         x = np.zeros(self.n)
         phi_l = self.phi_l
@@ -341,17 +358,17 @@ def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
     road_drive = _product(road_windows, np.hstack([ty[:, p - 1, :, 0].T, e_end[:, :, 0].T]))
 
     # passive: the same open loop with w = 0
-    passive_starts = np.empty((n_blocks, n))
-    x = np.zeros(n)
     phi_l = blocks.phi_l
-    for b in range(n_blocks):
-        passive_starts[b] = x
-        x = phi_l @ x + road_drive[b, length:]
+    passive_starts = _carry(phi_l, road_drive[:, length:])
     passive = (_product(passive_starts, py_plant.T)
                + _product(road_windows, ty_plant_h.T)).reshape(-1, p - 1)[:n_samples]
 
-    on_state = np.vstack([py[:, p - 1], phi_l])
-    on_delayed = np.vstack([ty[:, p - 1, :, 1], e_end[:, :, 1]])
+    # one step per block: u[k0 + 1 .. k0 + L] (the last one, u at the next block's start,
+    # is H x[k0 + L]) and x[k0 + L], from x[k0], the road and the delayed u
+    road_drive = np.hstack([road_drive[:, 1:length],
+                            road_drive[:, length:] @ h_row[:, None], road_drive[:, length:]])
+    on_state = np.vstack([py[1:, p - 1], h_row @ phi_l, phi_l])
+    on_delayed = np.vstack([ty[1:, p - 1, :, 1], h_row @ e_end[:, :, 1], e_end[:, :, 1]])
     u_line = np.zeros(q + n_blocks * length + 1)      # u_line[q + k] = u[k]; at rest before 0
     starts = np.empty((n_blocks, n))
     x = np.zeros(n)
@@ -359,10 +376,9 @@ def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
     for b in range(n_blocks):
         k0 = b * length
         starts[b] = x
-        u_line[q + k0] = h_row @ x
-        delayed = u_line[k0:k0 + length + 1]          # w[k0 + i] = u[k0 + i - q]
-        r = road_drive[b] + on_state @ x + on_delayed @ delayed
-        u_line[q + k0:q + k0 + length] = r[:length]
+        # w[k0 + i] = u[k0 + i - q], i = 0 .. L: all known since L <= q
+        r = road_drive[b] + on_state @ x + on_delayed @ u_line[k0:k0 + length + 1]
+        u_line[q + k0 + 1:q + k0 + length + 1] = r[:length]
         x = r[length:]
         if check and not np.abs(r).max() < _STATE_LIMIT:
             done = b + 1
