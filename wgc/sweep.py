@@ -11,7 +11,7 @@
   A root at ``s = 0`` does not depend on ``tau`` (``Delta(0) = A(0) + B(0)``), so it never
   ends an interval; if it is there, no ``tau`` is stable.
 * :func:`sweep`: both WGC stages, the spectral abscissa and the RMS improvements on an ISO
-  8608 road for every ``tau`` of a grid, with progress and cancel hooks for a background
+  8608 road (:func:`wgc.frequency.frequency_rms`) for every ``tau`` of a grid, with progress and cancel hooks for a background
   job; a ``tau`` without a closed region is a gap with its reason, not an error.
 """
 
@@ -21,7 +21,6 @@ import inspect
 import math
 import operator
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -31,21 +30,18 @@ from .car import OUTPUTS, QuarterCar
 from .centers import check_rule
 from .design import design, design_pd
 from .errors import ParameterError, RegionError, check_finite, check_positive
-from .limits import MAX_SPEED_MPS, MAX_SWEEP_STEPS, MAX_TAU_S
-from .loop import DEFAULT_FILTER, QuasiPolynomial, check_tau, closed_loop, pd_num_den, pi_num_den
+from .frequency import frequency_rms
+from .limits import MAX_SWEEP_STEPS, MAX_TAU_S
+from .loop import DEFAULT_FILTER, QuasiPolynomial, check_tau, closed_loop
+from .road import check_road_class, check_speed
+from .simulate import Gains, improvement_pct
 from .stability import analyze, root_bound
 
 __all__ = ["delay_interval", "crossings", "Crossing", "SweepPoint", "SweepResult", "sweep",
-           "ROAD_CLASSES", "NOT_STABILISING"]
+           "NOT_STABILISING"]
 
 #: reason of a sweep point whose designed gains leave roots in the right half plane
 NOT_STABILISING = "not stabilising"
-
-#: ISO 8608 ``Gd(n0)`` [m^3] at ``n0 = 0.1`` cycles/m, class A (16e-6) times 4 per class
-ROAD_CLASSES = {c: 16e-6 * 4.0 ** i for i, c in enumerate("ABCDEFGH")}
-_N0 = 0.1                        # cycles/m
-_BAND = (0.011, 2.83)            # cycles/m, ISO 8608 spatial band
-_RMS_POINTS = 8001               # log-spaced frequencies of the RMS integral (Simpson)
 
 
 # -- the delay interval -----------------------------------------------------------------
@@ -217,72 +213,18 @@ def delay_interval(car: QuarterCar, kf: float, kd: float, kp: float, ki: float,
 
 
 # -- RMS improvement on an ISO 8608 road ------------------------------------------------
-def _check_road(road_class: str, speed_mps) -> tuple[str, float]:
-    if road_class not in ROAD_CLASSES:
-        raise ParameterError("road_class", f"must be one of {', '.join(ROAD_CLASSES)}, got {road_class!r}")
-    speed = check_positive("speed_mps", speed_mps)
-    if speed > MAX_SPEED_MPS:
-        raise ParameterError("speed_mps", f"must be at most {MAX_SPEED_MPS:g} m/s, got {speed:g}")
-    return road_class, speed
-
-
-@lru_cache(maxsize=16)
-def _road_grid(road_class: str, speed_mps: float):
-    """Time frequencies [Hz] over the ISO band at this speed and the one-sided road PSD
-    ``G(f) = Gd(n0) (n/n0)^-2 / v`` [m^2/Hz] there."""
-    f = np.geomspace(_BAND[0] * speed_mps, _BAND[1] * speed_mps, _RMS_POINTS)
-    psd = ROAD_CLASSES[road_class] * (f / speed_mps / _N0) ** -2 / speed_mps
-    return f, psd
-
-
-def _simpson_log(values: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Simpson's rule for ``int values df`` on a log-spaced grid (integrate in ``ln f``)."""
-    u = np.log(f)
-    h = u[1] - u[0]
-    y = values * f
-    return h / 3 * (y[..., 0] + y[..., -1] + 4 * y[..., 1:-1:2].sum(-1) + 2 * y[..., 2:-1:2].sum(-1))
-
-
-def _rms(car: QuarterCar, gains, tau: float, road_class: str, speed_mps: float,
-         n_filter: float) -> np.ndarray:
-    """RMS of the four :data:`~wgc.car.OUTPUTS` from the exact closed-loop frequency
-    response road ``h`` -> outputs; ``gains=None`` is the passive car (``fu = 0``)."""
-    f, psd = _road_grid(road_class, speed_mps)
-    response = _road_response(car, gains, tau, 2j * np.pi * f, n_filter)
-    return np.sqrt(_simpson_log((np.abs(response) ** 2 * psd[:, None]).T, f))
-
-
-def _road_response(car: QuarterCar, gains, tau: float, s: np.ndarray, n_filter: float) -> np.ndarray:
-    """Frequency response road ``h`` -> :data:`~wgc.car.OUTPUTS` at the points ``s``
-    (shape ``(len(s), 4)``), delay exact; ``gains=None`` is the passive car."""
-    am, bm, cm, dm = car.state_matrices()
-    resolvent = np.linalg.solve(s[:, None, None] * np.eye(4) - am, np.broadcast_to(bm, (len(s), 4, 2)))
-    g = np.einsum("ij,wjk->wik", cm, resolvent) + dm        # (omega, output, input)
-    g_road, g_force = g[:, :, 0], g[:, :, 1]
-    if gains is None:
-        response = g_road
-    else:
-        kf, kd, kp, ki = gains
-        n_pd, d_pd = pd_num_den(kf, kd, n_filter)
-        n_pi, d_pi = pi_num_den(kp, ki)
-        controller = np.polyval(n_pd, s) / np.polyval(d_pd, s) + np.polyval(n_pi, s) / np.polyval(d_pi, s)
-        feedback = np.exp(-tau * s) * controller              # fu = -feedback * (z1 - z2)
-        deflection = g_road[:, 2] / (1 + feedback * g_force[:, 2])
-        response = g_road - g_force * (feedback * deflection)[:, None]
-    return response
-
-
 def _improvement(car: QuarterCar, gains, tau: float, road_class: str, speed_mps: float,
                  n_filter: float = DEFAULT_FILTER) -> dict:
-    """RMS improvement [%] of the active over the passive car, per output, for stabilising
-    ``gains = (kf, kd, kp, ki)``: ``100 (passive - active)/passive``.
+    """RMS improvement [%] of the active over the passive car for each of
+    :data:`~wgc.car.OUTPUTS`, for stabilising ``gains = (kf, kd, kp, ki)``.
 
-    Frequency domain, exact response, ISO 8608 road (waviness 2) over 0.011..2.83
-    cycles/m. The one place a sweep computes RMS: swap in ``wgc.frequency`` here.
+    The one place the sweep computes RMS: the exact frequency-domain RMS of
+    :func:`wgc.frequency.frequency_rms` (ISO 8608 band integral), cheap next to a time
+    simulation and equal to its stationary value.
     """
-    passive = _rms(car, None, 0.0, road_class, speed_mps, n_filter)
-    active = _rms(car, gains, tau, road_class, speed_mps, n_filter)
-    return {name: float(100 * (p - q) / p) for name, p, q in zip(OUTPUTS, passive, active)}
+    rms = frequency_rms(car, Gains(*gains), tau=tau, road_class=road_class, speed_mps=speed_mps,
+                        n_filter=n_filter, method="integral")
+    return {name: improvement_pct(rms["passive"][name], rms["active"][name]) for name in OUTPUTS}
 
 
 # -- the sweep --------------------------------------------------------------------------
@@ -409,7 +351,7 @@ def sweep(car: QuarterCar | None = None, *, tau_min: float = 0.0, tau_max: float
         raise ParameterError("tau_max", f"must be at least tau_min = {tau_min:g} s, got {tau_max:g}")
     design_tau = _check_tau("design_tau", design_tau)
     center = check_rule(center)
-    road_class, speed_mps = _check_road(road_class, speed_mps)
+    road_class, speed_mps = check_road_class(road_class), check_speed(speed_mps)
     n_filter = check_positive("n_filter", n_filter)
     for name, hook in (("progress", progress), ("should_stop", should_stop)):
         if hook is not None and not callable(hook):
