@@ -339,6 +339,7 @@ def sweep(car: QuarterCar | None = None, *, tau_min: float = 0.0, tau_max: float
     abscissa and RMS improvements on an ISO 8608 road of ``road_class`` at ``speed_mps``;
     and the delay interval of the gains designed at ``design_tau``.
 
+    The delays are rounded to 12 decimals (``0.15``, not ``0.15000000000000002``).
     ``progress(done, total)`` is called after every tau; ``should_stop()`` is checked
     before every tau and, when true, ends the sweep with ``cancelled = True``.
     """
@@ -369,7 +370,11 @@ def sweep(car: QuarterCar | None = None, *, tau_min: float = 0.0, tau_max: float
             raise
         interval_reason = NOT_STABILISING
 
-    taus = np.linspace(tau_min, tau_max, steps)
+    # rounded so that tau = 0.15 is 0.15, the value a user types for a direct design
+    taus = np.round(np.linspace(tau_min, tau_max, steps), 12)
+    taus[0] = tau_min
+    if steps > 1:
+        taus[-1] = tau_max
     points = []
     cancelled = False
     for i, tau in enumerate(taus):
