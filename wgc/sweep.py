@@ -29,7 +29,7 @@ from scipy.optimize import brentq
 from .car import OUTPUTS, QuarterCar
 from .centers import check_rule
 from .design import design, design_pd
-from .errors import ParameterError, RegionError, check_finite, check_positive
+from .errors import ParameterError, RegionError, check_finite, check_nonnegative, check_positive
 from .frequency import frequency_rms
 from .limits import MAX_SWEEP_STEPS, MAX_TAU_S
 from .loop import DEFAULT_FILTER, QuasiPolynomial, check_tau, closed_loop
@@ -129,6 +129,7 @@ def crossings(car: QuarterCar, kf: float, kd: float, kp: float, ki: float, *,
               tau_max: float, n_filter: float = DEFAULT_FILTER) -> list[Crossing]:
     """All delays ``0 <= tau_s <= tau_max`` at which a characteristic root of the PI-PD loop
     sits on the imaginary axis (``omega > 0``), sorted by ``tau_s``."""
+    tau_max = check_nonnegative("tau_max", tau_max)
     a, b = _loop_terms(car, kf, kd, kp, ki, n_filter)
     return _crossings(a, b, tau_max)
 
