@@ -11,8 +11,12 @@
   A root at ``s = 0`` does not depend on ``tau`` (``Delta(0) = A(0) + B(0)``), so it never
   ends an interval; if it is there, no ``tau`` is stable.
 * :func:`sweep`: both WGC stages, the spectral abscissa and the RMS improvements on an ISO
-  8608 road (:func:`wgc.frequency.frequency_rms`) for every ``tau`` of a grid, with progress and cancel hooks for a background
-  job; a ``tau`` without a closed region is a gap with its reason, not an error.
+  8608 road (:func:`wgc.frequency.frequency_rms`) for every ``tau`` of a grid, with
+  progress and cancel hooks for a background job; a ``tau`` without a closed region is a
+  gap with its reason, not an error.
+
+``L0`` holds ``C_PD + C_PI = kf + kp + kd N s/(s + N) + ki/s``: only ``kf + kp`` matters,
+so designs that differ in how they split the proportional gain have the same interval.
 """
 
 from __future__ import annotations
