@@ -6,7 +6,7 @@ The app and the CLI both validate against these numbers; the README lists them.
 __all__ = [
     "MAX_GRID_POINTS", "MAX_OMEGA_SEARCH_RAD_S", "MAX_TAU_S", "MAX_MAP_SIDE",
     "MAX_SAMPLES", "MAX_DURATION_S", "MIN_DT_S", "MAX_DT_S", "MAX_SPEED_MPS", "MAX_SWEEP_STEPS",
-    "MODEL_BOUNDS",
+    "MODEL_BOUNDS", "MAX_OPTIMIZE_ITERATIONS", "MAX_OPTIMIZE_POPSIZE", "MAX_POLISH_EVALUATIONS",
 ]
 
 #: frequency grid points of one boundary locus (omega = d, 2d, ..., omega_max)
@@ -34,3 +34,7 @@ MODEL_BOUNDS = {
     "k2": (100.0, 1e8),          # N/m, tire spring
     "c1": (0.0, 1e6),            # N s/m, suspension damper (0 allowed: undamped)
 }
+#: optimiser budget (``python -m wgc optimize``, the app's Optimise button)
+MAX_OPTIMIZE_ITERATIONS = 1000
+MAX_OPTIMIZE_POPSIZE = 50
+MAX_POLISH_EVALUATIONS = 20_000
