@@ -15,6 +15,11 @@ constraint is decided by the argument principle on ``Delta(s - sigma_min)``
 (:func:`wgc.stability.rhp_count` of the shifted quasi-polynomial): it counts the roots
 right of ``-sigma_min``, which also grades an infeasible point.
 
+The loop sees ``kf`` and ``kp`` only through their sum: ``C_PD + C_PI = (kf + kp) +
+kd N s/(s + N) + ki/s``. A search over all four gains would wander along a line of equal
+loops, so the search is over ``(kd, kp, ki)`` with ``kf`` held at the WGC's value (the
+PD gain of stage 1); any other split of ``kf + kp`` is the same loop.
+
 Search: :func:`scipy.optimize.differential_evolution` (seeded, ``workers=1``, no polish)
 inside the bounding box of the exact stable sets of both design planes, from a Latin
 hypercube that contains the WGC point and the other centres; then Nelder-Mead from the
@@ -39,7 +44,7 @@ from .centers import CENTER_RULES
 from .design import design, plane_map, plane_window
 from .errors import ParameterError, RegionError, check_finite, check_nonnegative, check_positive
 from .limits import MAX_OPTIMIZE_ITERATIONS, MAX_OPTIMIZE_POPSIZE, MAX_POLISH_EVALUATIONS
-from .loop import DEFAULT_FILTER, check_tau, closed_loop, pd_num_den, pi_num_den
+from .loop import DEFAULT_FILTER, check_tau, closed_loop, inner_loop, pd_num_den, pi_num_den
 from .road import (DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, SPATIAL_BAND, check_road_class,
                    check_seed, check_speed, road_psd_temporal)
 from .simulate import ALL_OUTPUTS, IMPROVED_OUTPUTS, Gains, improvement_pct, simulate
@@ -225,23 +230,41 @@ def search_bounds(car: QuarterCar | None = None, *, tau: float = 0.1,
     return tuple((float(lo), float(hi)) for lo, hi in box)
 
 
+def _loop_bounds(car: QuarterCar, tau: float, centres: dict) -> tuple[tuple[float, float], ...]:
+    """Bounds of ``(kd, kp, ki)`` with ``kf`` at the WGC's value: :func:`search_bounds`, the
+    ``kp`` side widened to hold every centre's ``kf + kp - kf_WGC`` (the same loop)."""
+    box = search_bounds(car, tau=tau)
+    kf = centres["eq12"][0]
+    same_loop_kp = [g[0] + g[2] - kf for g in centres.values() if g is not None]
+    kp_side = (min(box[2][0], *same_loop_kp), max(box[2][1], *same_loop_kp))
+    return (box[1], kp_side, box[3])
+
+
 # -- the penalised objective --------------------------------------------------------------
 class _Problem:
-    """The objective on the unit cube ``u = (x - lo)/(hi - lo)``, with its counters."""
+    """The objective over ``u`` in the unit cube: ``(kd, kp, ki) = lo + u (hi - lo)`` with
+    ``kf`` fixed (only ``kf + kp`` reaches the loop), and its evaluation counter."""
 
-    def __init__(self, car, tau, road_class, speed_mps, sigma_min, force_limit_n, bounds):
+    def __init__(self, car, tau, road_class, speed_mps, sigma_min, force_limit_n, kf, bounds):
         self.car, self.tau, self.road_class, self.speed_mps = car, tau, road_class, speed_mps
-        self.sigma_min, self.force_limit_n = sigma_min, force_limit_n
+        self.sigma_min, self.force_limit_n, self.kf = sigma_min, force_limit_n, kf
+        # a hair inside the limit, so that the certified abscissa of the optimum (on the
+        # constraint, as a rule) is not above -sigma_min by rounding
+        self.shift = sigma_min * (1 + 1e-6) + 1e-9
         self.lo = np.array([b[0] for b in bounds])
         self.width = np.array([b[1] - b[0] for b in bounds])
         self.passive = _passive_rms(car, road_class, speed_mps)
         self.evaluations = 0
 
-    def gains(self, u) -> np.ndarray:
-        return self.lo + np.clip(u, 0.0, 1.0) * self.width
+    def gains(self, u) -> tuple[float, float, float, float]:
+        kd, kp, ki = self.lo + np.clip(u, 0.0, 1.0) * self.width
+        return (self.kf, float(kd), float(kp), float(ki))
 
     def unit(self, gains) -> np.ndarray:
-        return np.clip((np.asarray(gains, dtype=float) - self.lo) / self.width, 0.0, 1.0)
+        """``u`` of the loop equal to ``gains`` (its ``kf + kp`` moved onto ``kp``)."""
+        kf, kd, kp, ki = gains
+        x = np.array([kd, kf + kp - self.kf, ki])
+        return np.clip((x - self.lo) / self.width, 0.0, 1.0)
 
     def violation(self, active: dict) -> float:
         """Sum of the relative excesses over the RMS limits (0 when feasible)."""
@@ -255,10 +278,10 @@ class _Problem:
         self.evaluations += 1
         x = self.gains(u)
         qp = closed_loop(self.car, self.tau, *x)
-        beyond = rhp_count(shifted(qp, -self.sigma_min))  # roots with Re s > -sigma_min
+        beyond = rhp_count(shifted(qp, -self.shift))  # roots with Re s > -sigma_min
         if beyond != 0:
             return _UNSTABLE * (1.0 + (beyond if beyond > 0 else 1))
-        active = _active_rms(self.car, tuple(x), self.tau, self.road_class, self.speed_mps)
+        active = _active_rms(self.car, x, self.tau, self.road_class, self.speed_mps)
         excess = self.violation(active)
         if excess > 0:
             return _VIOLATED * (1.0 + excess)
@@ -279,7 +302,10 @@ class Optimum:
     the WGC loop is unstable). ``simulation`` is the time simulation of the optimum
     (``{"rms", "improvement_pct", "duration_s", "dt_s", "seed"}``) or None if not run.
     ``iterations`` counts differential-evolution generations plus Nelder-Mead iterations,
-    ``evaluations`` objective evaluations, ``seconds`` the wall time.
+    ``evaluations`` objective evaluations, ``seconds`` the wall time. ``kf`` is the WGC's
+    (only ``kf + kp`` reaches the loop, see the module notes); ``inner_loop`` is the
+    stability of the PD loop ``(kf, kd)`` alone, eq. 7 (``{"stable",
+    "spectral_abscissa"}``), for reference: it is no constraint.
     """
 
     kf: float
@@ -304,6 +330,7 @@ class Optimum:
     sigma_min: float
     force_limit_n: float | None
     seed: int
+    inner_loop: dict
     simulation: dict | None = None
 
     @property
@@ -320,7 +347,8 @@ class Optimum:
             "iterations": self.iterations, "evaluations": self.evaluations,
             "seconds": self.seconds,
             "start": {**self.start, "improvement_pct": self.start_improvement_pct},
-            "bounds": self.bounds, "simulation": self.simulation,
+            "bounds": self.bounds, "inner_loop": self.inner_loop,
+            "simulation": self.simulation,
             "tau": self.tau, "road_class": self.road_class, "speed_mps": self.speed_mps,
             "sigma_min": self.sigma_min, "force_limit_n": self.force_limit_n, "seed": self.seed,
         }
@@ -338,7 +366,7 @@ def _verify(car, gains, tau, road_class, speed_mps, seed) -> dict:
 def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
              road_class: str = DEFAULT_ROAD_CLASS, speed_mps: float = DEFAULT_SPEED_MPS,
              sigma_min: float = 0.5, force_limit_n: float | None = None, seed: int = 0,
-             maxiter: int = 60, popsize: int = 10, polish_evaluations: int = 600,
+             maxiter: int = 100, popsize: int = 10, polish_evaluations: int = 600,
              verify: bool = True, progress=None) -> Optimum:
     """PI-PD gains of least RMS body acceleration inside the exact stable set.
 
@@ -352,7 +380,7 @@ def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
     seed : seeds the Latin hypercube and the differential evolution (same seed, same
         optimum) and the road of the verifying simulation.
     maxiter, popsize : differential-evolution generations and population multiplier
-        (``4 popsize`` members).
+        (``3 popsize`` members: the search is over ``kd, kp, ki``, see the module notes).
     polish_evaluations : budget of the Nelder-Mead polish.
     verify : run the time simulation of the optimum (``Optimum.simulation``).
     progress : optional ``progress(generation, best_value)`` called after every generation;
@@ -379,16 +407,18 @@ def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
     if progress is not None and not callable(progress):
         raise ParameterError("progress", f"must be callable or None, got {progress!r}")
 
-    bounds = search_bounds(car, tau=tau)
-    problem = _Problem(car, tau, road_class, speed_mps, sigma_min, force_limit_n, bounds)
     centres = _centres(car, tau)
     start = centres["eq12"]
+    if start is None:
+        design(car, tau=tau)  # raises the RegionError that says why
+    bounds = _loop_bounds(car, tau, centres)
+    problem = _Problem(car, tau, road_class, speed_mps, sigma_min, force_limit_n, start[0], bounds)
 
     # the population: the centres first (the WGC point among them), then a Latin hypercube
-    members = 4 * popsize
+    members = 3 * popsize
     seeded = [problem.unit(g) for g in centres.values() if g is not None][:members]
-    sampler = qmc.LatinHypercube(d=4, rng=np.random.default_rng(seed))
-    init = np.vstack([np.array(seeded).reshape(-1, 4), sampler.random(members - len(seeded))])
+    sampler = qmc.LatinHypercube(d=3, rng=np.random.default_rng(seed))
+    init = np.vstack([np.array(seeded).reshape(-1, 3), sampler.random(members - len(seeded))])
 
     generation = 0
 
@@ -399,14 +429,14 @@ def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
             return bool(progress(generation, float(intermediate_result.fun)))
         return False
 
-    unit_bounds = [(0.0, 1.0)] * 4
+    unit_bounds = [(0.0, 1.0)] * 3
     result = _scipy_optimize.differential_evolution(
         problem, unit_bounds, maxiter=maxiter, init=init, rng=seed, polish=False, workers=1,
         updating="immediate", tol=1e-6, callback=callback)
     best_u, best_value, iterations = np.array(result.x), float(result.fun), int(result.nit)
 
     if polish_evaluations > 0:
-        simplex = best_u + np.vstack([np.zeros(4), 0.02 * np.eye(4)])
+        simplex = best_u + np.vstack([np.zeros(3), 0.02 * np.eye(3)])
         simplex = np.where(simplex > 1.0, best_u - 0.02, simplex)
         polished = _scipy_optimize.minimize(
             problem, best_u, method="Nelder-Mead", bounds=unit_bounds,
@@ -416,24 +446,25 @@ def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
         if polished.fun <= best_value:
             best_u, best_value = np.array(polished.x), float(polished.fun)
 
-    gains = tuple(float(g) for g in problem.gains(best_u))
+    gains = problem.gains(best_u)
     report = analyze(closed_loop(car, tau, *gains))
+    stable = bool(report.stable)
     rms = _rms(car, gains, tau, road_class, speed_mps)
-    sd = "suspension_deflection"
+    if not stable:
+        rms["active"] = None
+    active = rms["active"] or dict.fromkeys(ALL_OUTPUTS)
+    sd, fu = "suspension_deflection", "actuator_force"
     constraints = {
         "spectral_abscissa": {"value": report.spectral_abscissa, "limit": -sigma_min,
-                              "satisfied": bool(report.stable
-                                                and report.spectral_abscissa <= -sigma_min)},
-        "suspension_deflection_rms": {"value": rms["active"][sd], "limit": rms["passive"][sd],
-                                      "satisfied": rms["active"][sd] <= rms["passive"][sd]},
-        "actuator_force_rms": {"value": rms["active"]["actuator_force"], "limit": force_limit_n,
-                               "satisfied": (force_limit_n is None
-                                             or rms["active"]["actuator_force"] <= force_limit_n)},
+                              "satisfied": stable and report.spectral_abscissa <= -sigma_min},
+        "suspension_deflection_rms": {"value": active[sd], "limit": rms["passive"][sd],
+                                      "satisfied": stable and active[sd] <= rms["passive"][sd]},
+        "actuator_force_rms": {"value": active[fu], "limit": force_limit_n,
+                               "satisfied": stable and (force_limit_n is None
+                                                        or active[fu] <= force_limit_n)},
     }
-    stable = bool(report.stable)
-    if not stable:
-        rms = {"passive": rms["passive"], "active": None}
-    feasible = stable and all(c["satisfied"] for c in constraints.values())
+    feasible = all(c["satisfied"] for c in constraints.values())
+    inner = analyze(inner_loop(car, tau, gains[0], gains[1]))
     start_report = analyze(closed_loop(car, tau, *start))
     start_improvement = (_improvements(_rms(car, start, tau, road_class, speed_mps))
                          if start_report.stable else None)
@@ -444,39 +475,42 @@ def optimize(car: QuarterCar | None = None, *, tau: float = 0.1,
         constraints=constraints, iterations=iterations, evaluations=problem.evaluations,
         seconds=time.perf_counter() - started,
         start=dict(zip(GAIN_NAMES, start)), start_improvement_pct=start_improvement,
-        bounds={k: list(b) for k, b in zip(GAIN_NAMES, bounds)}, tau=tau, road_class=road_class,
+        bounds={"kf": [start[0], start[0]],
+                **{k: list(b) for k, b in zip(GAIN_NAMES[1:], bounds)}},
+        tau=tau, road_class=road_class,
         speed_mps=speed_mps, sigma_min=sigma_min, force_limit_n=force_limit_n, seed=seed,
+        inner_loop={"stable": bool(inner.stable),
+                    "spectral_abscissa": float(inner.spectral_abscissa)},
         simulation=simulation)
 
 
 # -- fastest decay ------------------------------------------------------------------------
 def fastest_decay(car: QuarterCar | None = None, *, tau: float = 0.1, start=None,
-                  evaluations: int = 150) -> tuple[tuple[float, float, float, float], float]:
+                  evaluations: int = 100) -> tuple[tuple[float, float, float, float], float]:
     """``(gains, spectral_abscissa)``: Nelder-Mead on the certified spectral abscissa
-    (:func:`~wgc.stability.analyze`) from ``start`` (default: the WGC point), inside
-    :func:`search_bounds`. A local search: the fastest decay near the start, not a
-    global one."""
+    (:func:`~wgc.stability.analyze`) over ``(kd, kp, ki)`` (``kf`` held at the start's, as
+    in :func:`optimize`) from ``start`` (default: the WGC point). A local search: the
+    fastest decay near the start, not a global one."""
     car = _check_car(car)
     tau = check_tau(tau)
     evaluations = _check_int("evaluations", evaluations, 1, MAX_POLISH_EVALUATIONS)
-    bounds = search_bounds(car, tau=tau)
-    lo = np.array([b[0] for b in bounds])
-    width = np.array([b[1] - b[0] for b in bounds])
-    start = _centres(car, tau)["eq12"] if start is None else _check_gains("start", start)
+    centres = _centres(car, tau)
+    start = centres["eq12"] if start is None else _check_gains("start", start)
+    bounds = _loop_bounds(car, tau, {**centres, "eq12": start})
+    problem = _Problem(car, tau, DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, 0.0, None, start[0],
+                       bounds)
 
     def abscissa(u):
-        x = lo + np.clip(u, 0.0, 1.0) * width
-        value = analyze(closed_loop(car, tau, *x)).spectral_abscissa
+        value = analyze(closed_loop(car, tau, *problem.gains(u))).spectral_abscissa
         return float(value) if np.isfinite(value) else 1e6
 
-    u0 = np.clip((np.asarray(start) - lo) / width, 0.0, 1.0)
-    simplex = u0 + np.vstack([np.zeros(4), 0.02 * np.eye(4)])
+    u0 = problem.unit(start)
+    simplex = u0 + np.vstack([np.zeros(3), 0.02 * np.eye(3)])
     simplex = np.where(simplex > 1.0, u0 - 0.02, simplex)
-    result = _scipy_optimize.minimize(abscissa, u0, method="Nelder-Mead", bounds=[(0, 1)] * 4,
+    result = _scipy_optimize.minimize(abscissa, u0, method="Nelder-Mead", bounds=[(0, 1)] * 3,
                                       options={"maxfev": evaluations, "initial_simplex": simplex,
                                                "xatol": 1e-6, "fatol": 1e-6})
-    best = result.x if result.fun <= abscissa(u0) else u0
-    gains = tuple(float(g) for g in lo + np.clip(best, 0.0, 1.0) * width)
+    gains = problem.gains(result.x if result.fun <= abscissa(u0) else u0)
     return gains, float(analyze(closed_loop(car, tau, *gains)).spectral_abscissa)
 
 
@@ -497,7 +531,7 @@ def _row(name: str, gains, car, tau, road_class, speed_mps) -> dict:
 def compare(car: QuarterCar | None = None, *, tau: float = 0.1,
             road_class: str = DEFAULT_ROAD_CLASS, speed_mps: float = DEFAULT_SPEED_MPS,
             user=None, optimum: Optimum | None = None, fastest: bool = True,
-            fastest_evaluations: int = 150) -> list[dict]:
+            fastest_evaluations: int = 100) -> list[dict]:
     """One row per candidate, in the order of :data:`CANDIDATES`.
 
     Each row: ``name``, ``label``, ``kf``, ``kd``, ``kp``, ``ki``, ``stable``,
@@ -505,7 +539,7 @@ def compare(car: QuarterCar | None = None, *, tau: float = 0.1,
     plant outputs; None for an unstable loop) and ``rms`` (active, every output). The
     design centres are the two-stage design with that rule on both stages; a centre that
     cannot be formed has None everywhere. ``fastest-decay`` is included when ``fastest``
-    (:func:`fastest_decay`, about a second), ``optimum`` when given (an :class:`Optimum`
+    (:func:`fastest_decay`, a few seconds), ``optimum`` when given (an :class:`Optimum`
     for the same car, delay and road), ``user`` when given (four gains, a dict with kf, kd,
     kp, ki, or a :class:`~wgc.simulate.Gains`).
     """
