@@ -84,10 +84,11 @@ def frequency_rms(car: QuarterCar, gains: Gains, *, tau: float = 0.1,
                   method: str = "harmonics", points: int = 20_000) -> dict[str, dict[str, float]]:
     """Stationary RMS of every output, ``{"passive": {...}, "active": {...}}``.
 
-    ``method="harmonics"`` sums over the harmonics of ``road`` (default: none given means
-    ``method="integral"`` is required); ``method="integral"`` integrates
-    ``|H|^2 G`` over the ISO band of ``road_class`` at ``speed_mps`` on ``points``
-    log-spaced frequencies (trapezoid rule).
+    ``method="harmonics"`` (needs ``road``) sums ``|H|^2 a_k^2 / 2`` over the road's own
+    harmonics, the exact counterpart of a time simulation on that road;
+    ``method="integral"`` integrates ``|H|^2 G`` over the ISO band of ``road_class`` at
+    ``speed_mps`` (or of ``road``'s class and speed) on ``points`` log-spaced frequencies
+    (trapezoid rule).
     """
     if method == "harmonics":
         if road is None:

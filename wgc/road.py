@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_finite, check_positive
+from .errors import ParameterError, check_positive
 from .limits import MAX_DT_S, MAX_DURATION_S, MAX_SAMPLES, MAX_SPEED_MPS, MIN_DT_S
 
 __all__ = [
