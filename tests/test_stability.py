@@ -118,3 +118,11 @@ def test_root_bound_contains_rhp_roots():
     r = root_bound(qp.a, qp.b)
     rhp = rep.rightmost_roots[rep.rightmost_roots.real > 0]
     assert rhp.size and np.all(np.abs(rhp) <= r)
+
+
+def test_ki_zero_is_a_pd_plus_p_loop_without_a_root_at_zero():
+    # with ki = 0 the PI part is the constant kp: the loop equals a PD loop with kf + kp
+    full = analyze(closed_loop(CAR, 0.1, 2000, -1421, 3797, 0.0))
+    same = analyze(inner_loop(CAR, 0.1, 5797, -1421))
+    assert full.rhp_roots == same.rhp_roots == 0 and full.stable
+    assert full.spectral_abscissa == pytest.approx(same.spectral_abscissa, rel=1e-9)

@@ -179,4 +179,8 @@ def closed_loop(car: QuarterCar, tau: float, kf: float, kd: float, kp: float, ki
     """Characteristic quasi-polynomial of the whole PI-PD loop,
     ``s Dp D_PD + Np (s N_PD + D_PD N_PI) e^{-tau s}``."""
     kp, ki = _validated_gains(kp=kp, ki=ki)
-    return pi_plane(car, tau, kf, kd, n_filter).quasi_polynomial(kp, ki)
+    qp = pi_plane(car, tau, kf, kd, n_filter).quasi_polynomial(kp, ki)
+    if ki == 0:
+        # C_PI = kp: the integrator's factor s divides out of both terms (it is no root)
+        return QuasiPolynomial(qp.a[:-1], qp.b[:-1], qp.tau)
+    return qp
