@@ -1,0 +1,38 @@
+import numpy as np
+import pytest
+
+pytest.importorskip("dash")
+
+import app  # noqa: E402,F401  (registers the pages)
+from pages import sweep as page  # noqa: E402
+from wgc import QuarterCar  # noqa: E402
+from wgc.sweep import sweep  # noqa: E402
+
+
+def test_callback_runs_and_reports_progress():
+    seen = []
+    status, interval, fig = page.run_sweep(seen.append, {}, 0.09, 0.11, 3, 0.1, "eq12", "C", 30.0)
+    assert "3 delays" in status
+    assert "stay stable for tau in (0.07" in interval
+    assert [s[0] for s in seen] == ["1", "2", "3"]
+    direct = sweep(QuarterCar(), tau_min=0.09, tau_max=0.11, steps=3)
+    kd_trace = fig.data[1]
+    np.testing.assert_allclose(kd_trace.y, [p.pd[1] for p in direct.points])
+
+
+def test_gaps_are_shown_with_their_reason():
+    status, _, fig = page.run_sweep(lambda _: None, {}, 0.0, 0.1, 3, 0.1, "eq12", "C", 30.0)
+    assert "without a stabilising design" in status
+    gap = [t for t in fig.data if t.name and t.name.startswith("gap")]
+    assert gap and any("infinity" in text for text in gap[0].text)
+
+
+@pytest.mark.parametrize("args, name", [
+    (({"m1": "-1"}, 0, 0.3, 3, 0.1, "eq12", "C", 30), "m1"),
+    (({}, 0.3, 0.1, 3, 0.1, "eq12", "C", 30), "tau"),
+    (({}, 0, 0.3, 100000, 0.1, "eq12", "C", 30), "steps"),
+    (({}, 0, 0.3, None, 0.1, "eq12", "C", 30), "steps"),
+])
+def test_bad_input_is_a_message(args, name):
+    status, interval, fig = page.run_sweep(lambda _: None, *args)
+    assert status.startswith("Cannot sweep") and name in status
