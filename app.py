@@ -1,14 +1,44 @@
-"""The WGC dashboard: Dash shell (the pages live in pages/)."""
+"""The WGC dashboard: the Dash shell. The pages live in pages/, the numbers in wgc/.
+
+Serve with ``python app.py`` (HOST, PORT from the environment, DEBUG=1 for debug mode) or,
+in production, ``gunicorn app:server``.
+"""
 
 import os
 
 import dash
-from dash import html
+from dash import Input, Output, dcc, html
 
-app = dash.Dash(__name__, use_pages=True, title="WGC dashboard")
+from pages import _ids
+
+app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
+                meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
 server = app.server
 
-app.layout = html.Div([html.H1("WGC dashboard"), dash.page_container])
+
+def _nav():
+    links = []
+    for page in dash.page_registry.values():
+        link_id = _ids.NAV_DESIGN if page["path"] == "/" else f"nav-{page['name'].lower()}"
+        links.append(dcc.Link(page["name"], href=page["relative_path"], id=link_id,
+                              className="nav-link"))
+    return html.Nav([html.Span("WGC dashboard", className="brand"),
+                     html.Span("PI-PD design for a time-delayed active quarter car",
+                               className="tagline"), *links], id=_ids.NAV, className="nav")
+
+
+app.layout = html.Div([
+    # app-wide: the design page's last query, so "Design" in the menu returns to that view
+    dcc.Store(id=_ids.LAST_QUERY, storage_type="session"),
+    _nav(),
+    html.Div(dash.page_container, className="page"),
+])
+
+app.clientside_callback(
+    "function (query) { return '/' + (query || ''); }",
+    Output(_ids.NAV_DESIGN, "href"),
+    Input(_ids.LAST_QUERY, "data"),
+)
 
 if __name__ == "__main__":
     app.run(host=os.environ.get("HOST", "127.0.0.1"), port=int(os.environ.get("PORT", "8050")),

@@ -1,6 +1,289 @@
+"""Design page ("/"): inputs, the PD and PI gain planes, the readout and the live panels.
+
+Two callbacks carry the page: :func:`sync_inputs` turns an event (URL, preset, a click on
+a plane, typed gains, "back to WGC") into new input values and a new gain selection, and
+:func:`refresh` turns inputs and selection into every output through
+``_compute.full_update``. Both are thin; the logic they call is importable and tested.
+"""
+
+from __future__ import annotations
+
 import dash
-from dash import html
+from dash import Input, Output, State, ctx, dcc, html, no_update
 
-dash.register_page(__name__, path="/", name="Design")
+from . import _exports, _ids
+from ._compute import compute, full_update
+from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
+                     clicked_gains, from_query, set_gains, to_query)
 
-layout = html.Div("The design page is being built.")
+dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
+
+STATE_FIELDS = tuple(f.name for f in NUMERIC_FIELDS) + ("center", "road")
+GAIN_NAMES = ("kf", "kd", "kp", "ki")
+GRAPH_CONFIG = {"displaylogo": False, "scrollZoom": False,
+                "toImageButtonOptions": {"format": "png", "scale": 2}}
+_FIELD_ID = {**_ids.FIELD, "center": _ids.CENTER, "road": _ids.ROAD}
+
+
+# -- layout ------------------------------------------------------------------------------------
+def _numeric_input(field, value):
+    extra = []
+    if field.name in _ids.FIELD_HINT:
+        extra.append(html.Div(id=_ids.FIELD_HINT[field.name], className="hint"))
+    return html.Div([
+        html.Label([field.label, html.Span(f" [{field.unit}]", className="unit")],
+                   htmlFor=_ids.FIELD[field.name]),
+        dcc.Input(id=_ids.FIELD[field.name], type="text", value=value, debounce=True,
+                  placeholder=field.rule, title=f"{field.label}: {field.rule} {field.unit}",
+                  inputMode="decimal", autoComplete="off", className="field-input"),
+        *extra,
+        html.Div(id=_ids.FIELD_ERROR[field.name], className="field-error", role="alert"),
+    ], className="field")
+
+
+def _section(title, children):
+    return html.Fieldset([html.Legend(title), *children], className="input-section")
+
+
+def _inputs_panel(state):
+    fields = {f.name: _numeric_input(f, state[f.name]) for f in NUMERIC_FIELDS}
+    return html.Aside([
+        html.Button("Paper (eq. 3)", id=_ids.PRESET, className="button preset",
+                    title="Restore the paper's parameters and default options"),
+        _section("Quarter car", [fields[n] for n in ("m1", "m2", "k1", "k2", "c1")]),
+        _section("Loop and frequency grid", [fields[n] for n in (
+            "tau", "pd_step", "pd_omega_max", "pi_step", "pi_omega_max")]),
+        _section("Centre rule", [
+            dcc.RadioItems(id=_ids.CENTER, value=state["center"], className="radio",
+                           options=[{"label": label, "value": rule}
+                                    for rule, label in CENTER_RULES.items()]),
+            html.Div(id=_ids.FIELD_ERROR["center"], className="field-error", role="alert"),
+        ]),
+        _section("Road (ISO 8608)", [
+            html.Div([html.Label("road class", htmlFor=_ids.ROAD),
+                      dcc.Dropdown(id=_ids.ROAD, value=state["road"], clearable=False,
+                                   options=[{"label": f"class {c}", "value": c}
+                                            for c in ROAD_CLASSES]),
+                      html.Div(id=_ids.FIELD_ERROR["road"], className="field-error",
+                               role="alert")], className="field"),
+            fields["speed"],
+        ]),
+        _section("Downloads", [
+            html.Button("Design (JSON)", id=_ids.DOWNLOAD_DESIGN, className="button"),
+            html.Button("Boundary points (CSV)", id=_ids.DOWNLOAD_BOUNDARY, className="button"),
+            html.Button("Simulation (CSV)", id=_ids.DOWNLOAD_SIMULATION, className="button"),
+        ]),
+    ], className="inputs-panel")
+
+
+def _gains_panel():
+    return html.Div([
+        html.H2("Gains"),
+        html.Div([html.Div([html.Label(name, htmlFor=_ids.GAIN[name]),
+                            dcc.Input(id=_ids.GAIN[name], type="text", debounce=True,
+                                      inputMode="decimal", autoComplete="off",
+                                      className="gain-input")], className="gain-field")
+                  for name in GAIN_NAMES], className="gain-fields"),
+        html.Div([html.Button("Use typed gains", id=_ids.GAIN_APPLY, className="button"),
+                  html.Button("Back to WGC", id=_ids.BACK_TO_WGC, className="button")],
+                 className="gain-buttons"),
+        html.Div(id=_ids.GAIN_ERROR, className="field-error", role="alert"),
+        html.Div(id=_ids.READOUT, className="readout"),
+    ], className="gains-panel")
+
+
+def _graph(graph_id, height):
+    return dcc.Graph(id=graph_id, config=GRAPH_CONFIG, style={"height": f"{height}px"},
+                     figure={"layout": {"height": height}})
+
+
+def layout(**query):
+    """The page for the state in the URL's query (Dash Pages passes it as keywords)."""
+    state = from_query(query)
+    return html.Div([
+        dcc.Location(id=_ids.URL, refresh=False),
+        dcc.Store(id=_ids.SELECTION, data={"pd": state["pd"], "pi": state["pi"]}),
+        dcc.Store(id=_ids.SHOWN_GAINS, data={}),
+        dcc.Download(id=_ids.DOWNLOAD),
+        html.Div(id=_ids.BANNER, className="banner", role="alert"),
+        html.Div(id=_ids.DESIGN_ERROR, className="design-error", role="alert"),
+        html.Div([
+            _inputs_panel(state),
+            html.Div([
+                html.Div([_graph(_ids.PD_GRAPH, 520), _graph(_ids.PI_GRAPH, 520)],
+                         className="planes"),
+                html.P("Click anywhere on a plane to select gains there; the shaded set is "
+                       "where the loop is stable (right-half-plane roots counted exactly, "
+                       "with the delay).", className="note"),
+                _gains_panel(),
+                html.H2("Road response: passive vs. active"),
+                _graph(_ids.TIME_GRAPH, 620),
+                html.Div([_graph(_ids.PSD_GRAPH, 420),
+                          html.Div([html.H3("RMS values"), html.Div(id=_ids.RMS_TABLE)],
+                                   className="rms-panel")], className="psd-rms"),
+            ], className="results-panel"),
+        ], className="design-grid"),
+    ], className="design-page")
+
+
+# -- event -> new state (pure, tested directly) -----------------------------------------------
+def next_state(trigger, current: dict, *, search=None, pd_click=None, pi_click=None,
+               typed=None, shown=None) -> tuple[dict, str]:
+    """The state after ``trigger`` (a component id) and a message for the gain inputs."""
+    if trigger == _ids.URL:
+        return from_query(search or ""), ""
+    if trigger == _ids.PRESET:
+        return dict(DEFAULT_STATE), ""
+    if trigger == _ids.BACK_TO_WGC:
+        return {**current, "pd": None, "pi": None}, ""
+    for graph, stage, click in ((_ids.PD_GRAPH, "pd", pd_click), (_ids.PI_GRAPH, "pi", pi_click)):
+        if trigger == graph:
+            point = clicked_gains(click)
+            return (set_gains(current, stage, *point, "clicked") if point else current), ""
+    if trigger == _ids.GAIN_APPLY or trigger in _ids.GAIN.values():
+        return _typed_state(current, typed or {}, shown or {})
+    return current, ""
+
+
+def _typed_state(current: dict, typed: dict, shown: dict) -> tuple[dict, str]:
+    """Set the pairs whose typed text differs from what the inputs showed. New PD gains
+    with the PI pair untouched let the PI gains follow the new PI centre."""
+    def text(mapping, name):
+        return str(mapping.get(name) or "").strip()
+
+    changed = {stage: any(text(typed, n) != text(shown, n) for n in names)
+               for stage, names in STAGE_GAINS.items()}
+    values, bad = {}, []
+    for stage, names in STAGE_GAINS.items():
+        if not changed[stage]:
+            continue
+        for name in names:
+            try:
+                values[name] = float(text(typed, name))
+                if not abs(values[name]) < float("inf"):
+                    raise ValueError
+            except ValueError:
+                bad.append(f"{name} must be a finite number, got {text(typed, name)!r}")
+    if bad:
+        return current, "; ".join(bad)
+    new = dict(current)
+    for stage, (g1, g2) in STAGE_GAINS.items():
+        if changed[stage]:
+            new[stage] = {g1: values[g1], g2: values[g2], "source": "typed"}
+    if changed["pd"] and not changed["pi"]:
+        new["pi"] = None
+    return new, ""
+
+
+def _state_of(fields: dict, selection: dict) -> dict:
+    return {**fields, "pd": (selection or {}).get("pd"), "pi": (selection or {}).get("pi")}
+
+
+# -- callbacks ---------------------------------------------------------------------------------
+@dash.callback(
+    output=dict(fields={name: Output(_FIELD_ID[name], "value") for name in STATE_FIELDS},
+                selection=Output(_ids.SELECTION, "data"),
+                gain_error=Output(_ids.GAIN_ERROR, "children")),
+    inputs=dict(search=Input(_ids.URL, "search"), preset=Input(_ids.PRESET, "n_clicks"),
+                pd_click=Input(_ids.PD_GRAPH, "clickData"),
+                pi_click=Input(_ids.PI_GRAPH, "clickData"),
+                apply=Input(_ids.GAIN_APPLY, "n_clicks"),
+                submits={name: Input(_ids.GAIN[name], "n_submit") for name in GAIN_NAMES},
+                back=Input(_ids.BACK_TO_WGC, "n_clicks")),
+    state=dict(fields={name: State(_FIELD_ID[name], "value") for name in STATE_FIELDS},
+               selection=State(_ids.SELECTION, "data"),
+               typed={name: State(_ids.GAIN[name], "value") for name in GAIN_NAMES},
+               shown=State(_ids.SHOWN_GAINS, "data")),
+    prevent_initial_call=True,
+)
+def sync_inputs(search, preset, pd_click, pi_click, apply, submits, back, fields, selection,
+                typed, shown):
+    """Event -> input values and gain selection; nothing when the state does not change
+    (which ends the loop URL -> inputs -> URL)."""
+    current = _state_of(fields, selection)
+    new, gain_error = next_state(ctx.triggered_id, current, search=search, pd_click=pd_click,
+                                 pi_click=pi_click, typed=typed, shown=shown)
+    if new == current:
+        return dict(fields=no_update, selection=no_update, gain_error=gain_error)
+    return dict(fields={name: new[name] for name in STATE_FIELDS},
+                selection={"pd": new["pd"], "pi": new["pi"]}, gain_error=gain_error)
+
+
+_MESSAGE_FIELDS = STATE_FIELDS
+
+
+@dash.callback(
+    output=dict(
+        pd_figure=Output(_ids.PD_GRAPH, "figure"), pi_figure=Output(_ids.PI_GRAPH, "figure"),
+        time_figure=Output(_ids.TIME_GRAPH, "figure"), psd_figure=Output(_ids.PSD_GRAPH, "figure"),
+        rms_table=Output(_ids.RMS_TABLE, "children"), readout=Output(_ids.READOUT, "children"),
+        banner=Output(_ids.BANNER, "children"),
+        errors={name: Output(_ids.FIELD_ERROR[name], "children") for name in _MESSAGE_FIELDS},
+        design_error=Output(_ids.DESIGN_ERROR, "children"),
+        hints={name: Output(hint_id, "children") for name, hint_id in _ids.FIELD_HINT.items()},
+        gains={name: Output(_ids.GAIN[name], "value") for name in GAIN_NAMES},
+        shown_gains=Output(_ids.SHOWN_GAINS, "data"),
+        search=Output(_ids.URL, "search"),
+        last_query=Output(_ids.LAST_QUERY, "data"),
+    ),
+    inputs=dict(fields={name: Input(_FIELD_ID[name], "value") for name in STATE_FIELDS},
+                selection=Input(_ids.SELECTION, "data")),
+    state=dict(search=State(_ids.URL, "search")),
+)
+def refresh(fields, selection, search):
+    """Inputs and selection -> every output. Bad inputs: a message next to each bad field,
+    and the last good results stay on screen."""
+    return outputs_for(_state_of(fields, selection), search)
+
+
+def outputs_for(state: dict, search) -> dict:
+    """The outputs of :func:`refresh` for ``state`` (``search``: the URL's current query)."""
+    update = full_update(state)
+    errors = update["errors"]
+    messages = {name: errors.get(name, "") for name in _MESSAGE_FIELDS}
+    if errors:
+        keep = {key: no_update for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure",
+                                           "rms_table", "readout", "banner", "search",
+                                           "last_query", "shown_gains")}
+        return dict(**keep, errors=messages, design_error=errors.get("design", ""),
+                    hints={name: no_update for name in _ids.FIELD_HINT},
+                    gains={name: no_update for name in GAIN_NAMES})
+    same_url = from_query(search or "") == state
+    return dict(
+        pd_figure=update["pd_figure"], pi_figure=update["pi_figure"],
+        time_figure=update["time_figure"], psd_figure=update["psd_figure"],
+        rms_table=update["rms_table"], readout=update["readout"], banner=update["banner"],
+        errors=messages, design_error="", hints=update["hints"],
+        gains=update["shown_gains"], shown_gains=update["shown_gains"],
+        search=no_update if same_url else update["query"], last_query=update["query"],
+    )
+
+
+@dash.callback(
+    Output(_ids.DOWNLOAD, "data"),
+    Input(_ids.DOWNLOAD_DESIGN, "n_clicks"), Input(_ids.DOWNLOAD_BOUNDARY, "n_clicks"),
+    Input(_ids.DOWNLOAD_SIMULATION, "n_clicks"),
+    State(_ids.SELECTION, "data"),
+    *[State(_FIELD_ID[name], "value") for name in STATE_FIELDS],
+    prevent_initial_call=True,
+)
+def download(_design, _boundary, _simulation, selection, *values):
+    """The design (JSON), the boundary points (CSV) or the simulation (CSV) of the state
+    on screen; nothing while an input is bad."""
+    return download_for(ctx.triggered_id, _state_of(dict(zip(STATE_FIELDS, values)), selection))
+
+
+def download_for(trigger, state: dict):
+    result, errors = compute(state)
+    if errors:
+        return no_update
+    if trigger == _ids.DOWNLOAD_DESIGN:
+        return dict(content=_exports.design_json(result), filename="wgc-design.json",
+                    type="application/json")
+    if trigger == _ids.DOWNLOAD_BOUNDARY:
+        return dict(content=_exports.boundary_csv(result), filename="wgc-boundary.csv",
+                    type="text/csv")
+    if trigger == _ids.DOWNLOAD_SIMULATION:
+        return dict(content=_exports.simulation_csv(result), filename="wgc-simulation.csv",
+                    type="text/csv")
+    return no_update

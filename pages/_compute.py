@@ -1,0 +1,301 @@
+"""The seam between the pages and the numerical core: every number the app shows comes
+from ``wgc`` through this module, cached on frozen inputs.
+
+``compute(state)`` gives one :class:`Result` (or the messages of the bad fields);
+``full_update(state)`` turns it into everything the design page's main callback returns
+(figures, tables, readout, URL), so a benchmark can time exactly what a callback does.
+
+Caching follows the data flow: stage 1 and its stability map depend on the car, tau and
+the PD grid only, so a click on a plane reuses them; stage 2, its map and the full-loop
+verdict depend on the PD gains too; the simulation on the four gains and the road.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+import wgc
+import wgc.design
+import wgc.loop
+import wgc.road
+import wgc.simulate
+import wgc.stability
+
+from ._state import STAGE_GAINS, Inputs, parse
+
+__all__ = [
+    "StageView", "Result", "compute", "full_update", "DISPLAY_POINTS", "PSD_MAX_HZ",
+    "display_series", "psd_curves", "clear_caches",
+]
+
+#: samples per drawn time series (the simulation itself runs at 1 kHz)
+DISPLAY_POINTS = 2000
+#: the PSD is drawn up to this frequency (body and wheel modes lie below 15 Hz)
+PSD_MAX_HZ = 50.0
+#: the outputs drawn against time, in order (the road profile is drawn above them)
+TIME_OUTPUTS = ("body_displacement", "body_acceleration", "suspension_deflection")
+#: the outputs listed in the RMS table
+RMS_OUTPUTS = ("body_displacement", "body_acceleration", "suspension_deflection",
+               "tire_deflection", "actuator_force")
+
+_DESIGN_OPTIONS = ("tau", "pd_step", "pd_omega_max", "pi_step", "pi_omega_max", "center")
+
+
+def _design_key(inputs: Inputs) -> tuple:
+    return (inputs.car,) + tuple(getattr(inputs, name) for name in _DESIGN_OPTIONS)
+
+
+# -- cached calls into wgc ---------------------------------------------------------------------
+@functools.lru_cache(maxsize=32)
+def _design(key: tuple, pd_gains: tuple[float, float] | None = None):
+    car, *options = key
+    kwargs = dict(zip(_DESIGN_OPTIONS, options))
+    if pd_gains is not None:
+        kwargs["kf"], kwargs["kd"] = pd_gains
+    return wgc.design.design(car, **kwargs)
+
+
+def _stage1(key: tuple):
+    return _design(key).pd
+
+
+@functools.lru_cache(maxsize=64)
+def _stage2(key: tuple, pd_gains: tuple[float, float]):
+    # the PD centre is what design() uses by default: share that cache entry
+    if pd_gains == tuple(_stage1(key).gains):
+        return _design(key).pi
+    return _design(key, pd_gains).pi
+
+
+@functools.lru_cache(maxsize=64)
+def _map(key: tuple, pd_gains: tuple[float, float] | None):
+    stage = _stage1(key) if pd_gains is None else _stage2(key, pd_gains)
+    g1_lim, g2_lim = wgc.design.plane_window(stage)
+    return wgc.stability.stability_map(stage.plane, g1_lim, g2_lim)
+
+
+@functools.lru_cache(maxsize=512)
+def _inner_verdict(car, tau: float, kf: float, kd: float):
+    return wgc.stability.analyze(wgc.loop.inner_loop(car, tau, kf, kd))
+
+
+@functools.lru_cache(maxsize=512)
+def _loop_verdict(car, tau: float, kf: float, kd: float, kp: float, ki: float):
+    return wgc.stability.analyze(wgc.loop.closed_loop(car, tau, kf, kd, kp, ki))
+
+
+@functools.lru_cache(maxsize=8)
+def _road(road_class: str, speed_mps: float):
+    return wgc.road.road_profile(road_class=road_class, speed_mps=speed_mps)
+
+
+@functools.lru_cache(maxsize=16)
+def _simulation(car, tau: float, gains: tuple[float, float, float, float], road_class: str,
+                speed_mps: float):
+    return wgc.simulate.simulate(car, wgc.simulate.Gains(*gains), tau=tau,
+                                 road=_road(road_class, speed_mps))
+
+
+def clear_caches() -> None:
+    for f in (_design, _stage2, _map, _inner_verdict, _loop_verdict, _road, _simulation):
+        f.cache_clear()
+
+
+# -- results -----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StageView:
+    """One gain plane as drawn: the core's stage and map, the verdict of every centre,
+    the selected point and its verdict."""
+
+    stage: object                 # wgc Stage
+    map: object                   # wgc StabilityMap
+    centre_verdicts: dict         # rule -> StabilityReport
+    selected: tuple[float, float]
+    source: str                   # "wgc" (the chosen centre), "clicked" or "typed"
+    verdict: object               # StabilityReport of the selected point for this stage
+
+
+@dataclass(frozen=True)
+class Result:
+    inputs: Inputs
+    state: dict
+    pd: StageView
+    pi: StageView | None          # None when no PI region can be formed for the PD gains
+    pi_error: str | None
+    gains: tuple | None           # (kf, kd, kp, ki), None without PI gains
+    loop: object | None           # StabilityReport of the full loop
+    simulation: object | None
+    simulation_error: str | None
+
+    @property
+    def stable(self) -> bool:
+        return self.loop is not None and bool(self.loop.stable)
+
+
+def _selected(state: dict, stage_name: str, stage) -> tuple[tuple[float, float], str]:
+    chosen = state.get(stage_name)
+    if chosen is None:
+        return tuple(float(g) for g in stage.gains), "wgc"
+    g1, g2 = STAGE_GAINS[stage_name]
+    return (float(chosen[g1]), float(chosen[g2])), chosen["source"]
+
+
+def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
+    """``(Result, {})``, or ``(None, {field: message})`` when the inputs break a rule
+    (field ``"design"`` for a rule that belongs to no single field). Catches exactly the
+    core's ValueErrors."""
+    inputs, errors = parse(state)
+    if errors:
+        return None, errors
+    key = _design_key(inputs)
+    car, tau = inputs.car, inputs.tau
+    try:
+        pd_stage = _stage1(key)
+        pd_map = _map(key, None)
+    except ValueError as exc:
+        return None, {_field_of(exc): _message(exc)}
+    pd_gains, pd_source = _selected(state, "pd", pd_stage)
+    pd_view = StageView(
+        stage=pd_stage, map=pd_map,
+        centre_verdicts={rule: _inner_verdict(car, tau, *map(float, g))
+                         for rule, g in pd_stage.centers.items() if g is not None},
+        selected=pd_gains, source=pd_source, verdict=_inner_verdict(car, tau, *pd_gains))
+
+    pi_view, pi_error = None, None
+    try:
+        pi_stage = _stage2(key, pd_gains)
+        pi_map = _map(key, pd_gains)
+    except ValueError as exc:  # e.g. no PI region for an unstable inner loop
+        pi_error = str(exc)
+        pi_stage = None
+    if pi_stage is not None:
+        pi_gains, pi_source = _selected(state, "pi", pi_stage)
+        pi_view = StageView(
+            stage=pi_stage, map=pi_map,
+            centre_verdicts={rule: _loop_verdict(car, tau, *pd_gains, *map(float, g))
+                             for rule, g in pi_stage.centers.items() if g is not None},
+            selected=pi_gains, source=pi_source,
+            verdict=_loop_verdict(car, tau, *pd_gains, *pi_gains))
+    elif state.get("pi") is not None:
+        pi_gains, _ = _selected(state, "pi", None)
+    else:
+        pi_gains = None
+
+    gains = loop = simulation = simulation_error = None
+    if pi_gains is not None:
+        gains = (*pd_gains, *pi_gains)
+        loop = pi_view.verdict if pi_view is not None else _loop_verdict(car, tau, *gains)
+        try:
+            simulation = _simulation(car, tau, gains, inputs.road, inputs.speed_mps)
+        except ValueError as exc:
+            if _field_of(exc) in ("speed", "road"):
+                return None, {_field_of(exc): _message(exc)}
+            simulation_error = str(exc)
+    return Result(inputs=inputs, state=state, pd=pd_view, pi=pi_view, pi_error=pi_error,
+                  gains=gains, loop=loop, simulation=simulation,
+                  simulation_error=simulation_error), {}
+
+
+#: the core's parameter names -> the page's fields
+_FIELD_OF = {"speed_mps": "speed", "road_class": "road", "step": "pd_step",
+             "omega_max": "pd_omega_max"}
+
+
+def _field_of(exc: ValueError) -> str:
+    from ._state import DEFAULT_STATE
+
+    name = getattr(exc, "parameter", None) or "design"
+    name = _FIELD_OF.get(name, name)
+    return name if name in DEFAULT_STATE else "design"
+
+
+def _message(exc: ValueError) -> str:
+    text = str(exc)
+    prefix = f"{getattr(exc, 'parameter', '')}: "
+    return text[len(prefix):] if _field_of(exc) != "design" and text.startswith(prefix) else text
+
+
+# -- display-ready data (decimation and cropping, no numerics of the method) ------------------
+#: display units of the drawn series: millimetres for lengths, m/s^2 for acceleration
+_DISPLAY_SCALE = {"road": 1e3, "body_displacement": 1e3, "body_acceleration": 1.0,
+                  "suspension_deflection": 1e3}
+
+
+def display_series(simulation, max_points: int = DISPLAY_POINTS) -> dict:
+    """At most ``max_points`` evenly spaced samples of each drawn output, as float32 in
+    display units (mm, m/s^2), with ``t0``/``dt`` so the figure needs no time array. A plain
+    stride keeps 100 samples/s at 20 s, which resolves the 1-15 Hz content of the outputs."""
+    t = np.asarray(simulation.t_s)
+    stride = max(1, int(np.ceil(t.size / max_points)))
+    cut = _cut_index(simulation)
+    series = {"road": (np.asarray(_road_of(simulation))[::stride]
+                       * _DISPLAY_SCALE["road"]).astype(np.float32)}
+    for side in ("passive", "active"):
+        for name in TIME_OUTPUTS:
+            values = np.asarray(getattr(simulation, side)[name])[:cut if side == "active" else None]
+            series[f"{side}.{name}"] = (values[::stride] * _DISPLAY_SCALE[name]).astype(np.float32)
+    return {"t0": float(t[0]), "dt": float(t[stride] - t[0]) if t.size > stride else 1.0,
+            "series": series}
+
+
+def psd_curves(simulation, *, show_active: bool = True, max_hz: float = PSD_MAX_HZ) -> dict:
+    """PSD of body acceleration (passive and, when ``show_active``, active) up to ``max_hz``."""
+    dt = float(simulation.t_s[1] - simulation.t_s[0])
+    curves = {}
+    for side in ("passive", "active"):
+        if side == "active" and not show_active:
+            continue
+        f, pxx = wgc.simulate.psd(np.asarray(getattr(simulation, side)["body_acceleration"]), dt)
+        keep = (f > 0) & (f <= max_hz)
+        curves[side] = (f[keep].astype(np.float32), pxx[keep].astype(np.float32))
+    return curves
+
+
+def _road_of(simulation):
+    for name in ("road_m", "road", "h_m", "road_height_m", "h"):
+        if hasattr(simulation, name):
+            return getattr(simulation, name)
+    raise AttributeError("Simulation has no road height")
+
+
+def _cut_index(simulation):
+    cut = getattr(simulation, "cut_at_s", None)
+    if cut is None:
+        return None
+    return int(np.searchsorted(np.asarray(simulation.t_s), cut))
+
+
+# -- one full update ---------------------------------------------------------------------------
+def full_update(state: dict) -> dict:
+    """Everything the design page's main callback returns for ``state``, by output name:
+    ``errors`` ({field: message}; when not empty every other key is absent, so the page
+    keeps its last good results), ``query``, ``pd_figure``, ``pi_figure``, ``time_figure``,
+    ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``."""
+    from . import _figures, _panels
+
+    result, errors = compute(state)
+    if errors:
+        return {"errors": errors}
+    from ._state import to_query
+
+    sim = result.simulation
+    show_active = result.stable and sim is not None and bool(sim.stable)
+    return {
+        "errors": {},
+        "query": to_query(state),
+        "pd_figure": _figures.plane_figure(result.pd, title="Stage 1: PD plane (inner loop)"),
+        "pi_figure": (_figures.plane_figure(result.pi, title="Stage 2: PI plane (outer loop)")
+                      if result.pi is not None else _figures.empty_plane(result.pi_error)),
+        "time_figure": (_figures.time_figure(display_series(sim), show_active=show_active)
+                        if sim is not None else _figures.empty_figure("No simulation")),
+        "psd_figure": (_figures.psd_figure(psd_curves(sim, show_active=show_active)) if sim is not None
+                       else _figures.empty_figure("No simulation")),
+        "rms_table": _panels.rms_table(sim, show_active=show_active),
+        "readout": _panels.readout(result),
+        "banner": _panels.banner(result),
+        "hints": _panels.omega_hints(result),
+        "shown_gains": _panels.shown_gains(result),
+    }

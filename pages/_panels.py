@@ -1,0 +1,147 @@
+"""HTML builders of the design page (readout, RMS table, banner): like the figure
+builders they take results and compute nothing."""
+
+from __future__ import annotations
+
+from dash import html
+
+from ._figures import CENTRE_STYLE
+from ._state import CENTER_RULES, format_gain
+
+__all__ = ["rms_table", "readout", "banner", "omega_hints", "shown_gains", "verdict_text",
+           "RMS_ROWS"]
+
+#: (output, label, unit, factor to that unit) of the RMS table
+RMS_ROWS = (
+    ("body_displacement", "body displacement z1", "mm", 1e3),
+    ("body_acceleration", "body acceleration z1''", "m/s²", 1.0),
+    ("suspension_deflection", "suspension deflection z1 - z2", "mm", 1e3),
+    ("tire_deflection", "tire deflection z2 - h", "mm", 1e3),
+    ("actuator_force", "actuator force fu", "N", 1.0),
+)
+SOURCE_TEXT = {"clicked": "clicked on the plane", "typed": "typed"}
+
+
+def verdict_text(report) -> str:
+    if report is None:
+        return "not available"
+    if report.stable:
+        return f"stable (spectral abscissa {report.spectral_abscissa:.4g} 1/s)"
+    roots = report.rhp_roots
+    return (f"NOT stable: {roots} root{'s' if roots != 1 else ''} in the right half-plane "
+            f"(spectral abscissa {report.spectral_abscissa:+.4g} 1/s)")
+
+
+def _source(view, center_rule: str) -> str:
+    if view is None:
+        return "-"
+    if view.source == "wgc":
+        return f"centre: {CENTRE_STYLE.get(center_rule, (None, None, center_rule))[2]}"
+    return SOURCE_TEXT.get(view.source, view.source)
+
+
+def _verdict_span(report):
+    ok = report is not None and report.stable
+    return html.Span(("✔ " if ok else "✘ ") + verdict_text(report),
+                     className="verdict-ok" if ok else "verdict-bad")
+
+
+def readout(result) -> html.Div:
+    """The four gains, where they came from, the verdict of each stage, the decay rate of
+    the full loop, and every centre with its verdict."""
+    center = result.inputs.center
+    pd, pi = result.pd, result.pi
+    rows = [html.Tr([html.Th("gains"), html.Th("value"), html.Th("from")])]
+    names = ("kf", "kd", "kp", "ki")
+    values = result.gains if result.gains is not None else (*pd.selected, None, None)
+    for i, name in enumerate(names):
+        view = pd if i < 2 else pi
+        source = _source(view, center) if (i < 2 or pi is not None) else (
+            SOURCE_TEXT.get((result.state.get("pi") or {}).get("source"), "-"))
+        rows.append(html.Tr([html.Td(name), html.Td(format_gain(values[i]) if values[i] is not None
+                                                    else "-", id=f"readout-{name}"),
+                             html.Td(source)]))
+    loop = result.loop
+    decay = (f"decay rate {-loop.spectral_abscissa:.4g} 1/s "
+             f"(time constant {-1 / loop.spectral_abscissa:.3g} s)"
+             if loop is not None and loop.stable and loop.spectral_abscissa < 0 else "")
+    items = [
+        html.Table(rows, className="gain-table"),
+        html.P(["Inner loop (PD): ", _verdict_span(pd.verdict)]),
+        html.P(["Full loop (PI-PD): ",
+                _verdict_span(loop) if loop is not None else
+                html.Span("✘ no PI gains: " + (result.pi_error or ""), className="verdict-bad")]),
+    ]
+    if decay:
+        items.append(html.P(decay, className="decay"))
+    for title, view, first, second in (("PD centres", pd, "kf", "kd"), ("PI centres", pi, "kp", "ki")):
+        if view is None:
+            continue
+        lines = []
+        for rule, gains in view.stage.centers.items():
+            if gains is None or rule not in view.centre_verdicts:
+                continue
+            ok = bool(view.centre_verdicts[rule].stable)
+            label = CENTRE_STYLE.get(rule, (None, None, rule))[2]
+            lines.append(html.Li([
+                html.B(label + (" (chosen)" if rule == view.stage.center else "")), ": ",
+                f"{first} = {format_gain(gains[0])}, {second} = {format_gain(gains[1])} ",
+                html.Span("✔ stabilising" if ok else "✘ NOT stabilising",
+                          className="verdict-ok" if ok else "verdict-bad")]))
+        items.append(html.Details([html.Summary(title), html.Ul(lines)], open=True))
+    return html.Div(items)
+
+
+def banner(result):
+    """A clear warning when the selected gains do not stabilise the loop (else nothing)."""
+    if result.stable:
+        return None
+    if result.loop is None:
+        why = "there are no PI gains for these PD gains (" + (result.pi_error or "") + ")"
+    elif not result.pd.verdict.stable:
+        why = (f"the inner PD loop is unstable ({result.pd.verdict.rhp_roots} roots in the "
+               f"right half-plane)")
+    else:
+        why = f"the full loop has {result.loop.rhp_roots} roots in the right half-plane"
+    return [html.Strong("⚠ Unstable choice: "), f"{why}. The active response is not drawn. ",
+            "Click inside the shaded stable set, or use “Back to WGC”."]
+
+
+def rms_table(sim, *, show_active: bool):
+    """RMS of each output, passive vs. active, and the improvement in percent."""
+    if sim is None:
+        return html.P("No simulation.")
+    header = html.Tr([html.Th("output"), html.Th("unit"), html.Th("passive"),
+                      html.Th("active"), html.Th("improvement")])
+    rows = [header]
+    for name, label, unit, factor in RMS_ROWS:
+        passive = sim.rms["passive"].get(name)
+        active = sim.rms["active"].get(name) if show_active else None
+        improvement = sim.improvement_pct.get(name) if show_active else None
+        rows.append(html.Tr([
+            html.Td(label), html.Td(unit),
+            html.Td("-" if passive is None else f"{passive * factor:.4g}"),
+            html.Td("-" if active is None else f"{active * factor:.4g}"),
+            html.Td("-" if improvement is None else f"{improvement:+.1f} %"),
+        ], id=f"rms-{name}"))
+    return html.Table(rows, className="rms-table")
+
+
+def omega_hints(result) -> dict:
+    """What each omega_max field means right now (the automatic value when left on auto)."""
+    hints = {}
+    for field, view in (("pd_omega_max", result.pd), ("pi_omega_max", result.pi)):
+        if view is None:
+            hints[field] = ""
+        else:
+            stage = view.stage
+            kind = "auto" if stage.omega_max_auto else "used"
+            hints[field] = f"{kind}: {stage.omega_max:.4g} rad/s, m = {len(stage.omega)} points"
+    return hints
+
+
+def shown_gains(result) -> dict:
+    """The gains as written into the gain inputs."""
+    values = result.gains if result.gains is not None else (*result.pd.selected, None, None)
+    return {name: ("" if v is None else format_gain(v))
+            for name, v in zip(("kf", "kd", "kp", "ki"), values)}

@@ -1,0 +1,241 @@
+"""The design page's state: raw input values <-> URL query string <-> validated inputs.
+
+A *state* is a plain dict, JSON-safe, that holds exactly what the user entered:
+
+- one raw string per numeric field (``NUMERIC_FIELDS``), the centre rule and the road class;
+- ``"pd"`` and ``"pi"``: the selected gains of each stage, ``None`` while they follow the
+  centre of the region (the WGC), else ``{"kf": .., "kd": .., "source": "clicked"|"typed"}``
+  (``kp``, ``ki`` for the PI stage).
+
+:func:`to_query` and :func:`from_query` are the one pair that maps a state to the URL and
+back; :func:`parse` turns a state into the frozen :class:`Inputs` the computation is cached
+on, plus a message for every field that breaks its rule.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from urllib.parse import parse_qsl, urlencode
+
+from wgc import ParameterError, QuarterCar
+from wgc.limits import MAX_SPEED_MPS, MAX_TAU_S, MODEL_BOUNDS
+from wgc.loop import check_tau
+
+__all__ = [
+    "Field", "NUMERIC_FIELDS", "CENTER_RULES", "ROAD_CLASSES", "STAGE_GAINS", "SOURCES",
+    "DEFAULT_STATE", "Inputs", "to_query", "from_query", "parse", "set_gains", "clicked_gains",
+    "format_gain",
+]
+
+
+@dataclass(frozen=True)
+class Field:
+    name: str
+    label: str
+    unit: str
+    default: str
+    rule: str  # shown as the placeholder and in the tooltip
+
+
+def _bounds(name):
+    low, high = MODEL_BOUNDS[name]
+    return f"{low:g} to {high:g}"
+
+
+NUMERIC_FIELDS = (
+    Field("m1", "m1, sprung (body) mass", "kg", "338", _bounds("m1")),
+    Field("m2", "m2, unsprung (wheel) mass", "kg", "59", _bounds("m2")),
+    Field("k1", "k1, suspension spring", "N/m", "15000", _bounds("k1")),
+    Field("k2", "k2, tire spring", "N/m", "190000", _bounds("k2")),
+    Field("c1", "c1, suspension damper", "N s/m", "600", _bounds("c1")),
+    Field("tau", "tau, input delay", "s", "0.1", f"0 to {MAX_TAU_S:g}"),
+    Field("pd_step", "PD omega step", "rad/s", "0.05", "> 0"),
+    Field("pd_omega_max", "PD omega max", "rad/s", "auto", "auto or > 0"),
+    Field("pi_step", "PI omega step", "rad/s", "0.01", "> 0"),
+    Field("pi_omega_max", "PI omega max", "rad/s", "auto", "auto or > 0"),
+    Field("speed", "vehicle speed", "m/s", "30", f"> 0, at most {MAX_SPEED_MPS:g}"),
+)
+_NUMERIC = {f.name: f for f in NUMERIC_FIELDS}
+_AUTO = ("pd_omega_max", "pi_omega_max")
+
+#: the centre rules of the core, with the labels the page shows
+CENTER_RULES = {
+    "eq12": "WGC, eq. 12 (reflections on the real-root line)",
+    "printed": "as printed in the paper (reflections on kf = 0)",
+    "centroid": "area centroid of the region",
+    "stable-centroid": "centroid of the exact stable set",
+}
+#: ISO 8608 road classes
+ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
+#: gain names of each stage (horizontal, vertical axis of its plane)
+STAGE_GAINS = {"pd": ("kf", "kd"), "pi": ("kp", "ki")}
+#: where selected gains can come from besides the centre
+SOURCES = ("clicked", "typed")
+
+DEFAULT_STATE = {
+    **{f.name: f.default for f in NUMERIC_FIELDS},
+    "center": "eq12",
+    "road": "C",
+    "pd": None,
+    "pi": None,
+}
+
+
+@dataclass(frozen=True)
+class Inputs:
+    """Validated inputs of one design: hashable, so every computation can be cached on it."""
+
+    car: QuarterCar
+    tau: float
+    pd_step: float
+    pd_omega_max: float | None  # None: automatic
+    pi_step: float
+    pi_omega_max: float | None
+    center: str
+    road: str
+    speed_mps: float
+
+
+# -- the URL pair ------------------------------------------------------------------------------
+def to_query(state: dict) -> str:
+    """The query string (with its leading ``?``) that :func:`from_query` turns back into
+    ``state``. Every input is written, so a link keeps its view when defaults change."""
+    items = [(f.name, str(state[f.name])) for f in NUMERIC_FIELDS]
+    items += [("center", state["center"]), ("road", state["road"])]
+    for stage, (g1, g2) in STAGE_GAINS.items():
+        chosen = state.get(stage)
+        if chosen is None:
+            items.append((f"{stage}_source", "wgc"))
+        else:
+            items += [(g1, _number_text(chosen[g1])), (g2, _number_text(chosen[g2])),
+                      (f"{stage}_source", chosen["source"])]
+    return "?" + urlencode(items)
+
+
+def from_query(query) -> dict:
+    """The state in a query string (``"?m1=338&..."``) or in the mapping Dash Pages passes
+    to ``layout(**query)``. Missing keys take their defaults; unknown keys are ignored; a
+    gain pair that is incomplete, not a number or has an unknown source falls back to the
+    centre. Bad *input* values are kept as they are, so the page can name them."""
+    if isinstance(query, str):
+        pairs = dict(parse_qsl(query.lstrip("?"), keep_blank_values=True))
+    else:
+        pairs = {k: v for k, v in dict(query).items() if isinstance(v, str)}
+    state = dict(DEFAULT_STATE)
+    for name in _NUMERIC:
+        if name in pairs:
+            state[name] = pairs[name]
+    for name in ("center", "road"):
+        if name in pairs:
+            state[name] = pairs[name]
+    for stage, (g1, g2) in STAGE_GAINS.items():
+        source = pairs.get(f"{stage}_source", "wgc")
+        if source in SOURCES:
+            try:
+                values = [_finite(pairs[g1]), _finite(pairs[g2])]
+            except (KeyError, ValueError):
+                continue
+            state[stage] = {g1: values[0], g2: values[1], "source": source}
+    return state
+
+
+# -- validation --------------------------------------------------------------------------------
+def _finite(text) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"must be finite, got {text!r}")
+    return value
+
+
+def _number(name: str, raw) -> float | None:
+    text = "" if raw is None else str(raw).strip()
+    if name in _AUTO and text.lower() in ("", "auto"):
+        return None
+    if text == "":
+        raise ParameterError(name, "required: enter a number")
+    try:
+        value = float(text)
+    except ValueError:
+        raise ParameterError(name, f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise ParameterError(name, f"must be a finite number, got {text!r}")
+    return value
+
+
+def parse(state: dict) -> tuple[Inputs | None, dict[str, str]]:
+    """``(Inputs, {})`` for a good state, else ``(None, {field: message})`` with one message
+    per bad field. Checks what can be checked field by field (numbers, the car's bounds,
+    tau, positive steps and speed); the core checks the rest (the grid cap) at design time."""
+    errors: dict[str, str] = {}
+    values: dict[str, float | None] = {}
+    for f in NUMERIC_FIELDS:
+        try:
+            values[f.name] = _number(f.name, state.get(f.name))
+        except ParameterError as exc:
+            errors[f.name] = _rule(exc)
+    for name in MODEL_BOUNDS:
+        if name in values:
+            try:  # one field at a time, so every bad field gets its own message
+                QuarterCar(**{name: values[name]})
+            except ParameterError as exc:
+                errors[name] = _rule(exc)
+    if "tau" in values:
+        try:
+            check_tau(values["tau"])
+        except ParameterError as exc:
+            errors["tau"] = _rule(exc)
+    for name in ("pd_step", "pi_step", "pd_omega_max", "pi_omega_max"):
+        if values.get(name) is not None and not values[name] > 0:
+            errors[name] = f"must be > 0, got {values[name]:g}"
+    if values.get("speed") is not None and not 0 < values["speed"] <= MAX_SPEED_MPS:
+        errors["speed"] = f"must be > 0 and at most {MAX_SPEED_MPS:g} m/s, got {values['speed']:g}"
+    if state.get("center") not in CENTER_RULES:
+        errors["center"] = f"must be one of {', '.join(CENTER_RULES)}, got {state.get('center')!r}"
+    if state.get("road") not in ROAD_CLASSES:
+        errors["road"] = f"must be an ISO 8608 class A to H, got {state.get('road')!r}"
+    if errors:
+        return None, errors
+    car = QuarterCar(**{name: values[name] for name in MODEL_BOUNDS})
+    return Inputs(car=car, tau=values["tau"], pd_step=values["pd_step"],
+                  pd_omega_max=values["pd_omega_max"], pi_step=values["pi_step"],
+                  pi_omega_max=values["pi_omega_max"], center=state["center"],
+                  road=state["road"], speed_mps=values["speed"]), {}
+
+
+def _rule(exc: ValueError) -> str:
+    """The message of a core error without the ``"name: "`` prefix (it sits next to the field)."""
+    text = str(exc)
+    prefix = f"{getattr(exc, 'parameter', '')}: "
+    return text[len(prefix):] if text.startswith(prefix) else text
+
+
+# -- gain selection ----------------------------------------------------------------------------
+def set_gains(state: dict, stage: str, g1: float, g2: float, source: str) -> dict:
+    """A new state with ``stage``'s gains set. Choosing new PD gains lets the PI gains
+    follow the centre of the new PI region (the region itself depends on the PD gains)."""
+    names = STAGE_GAINS[stage]
+    new = dict(state)
+    new[stage] = {names[0]: float(g1), names[1]: float(g2), "source": source}
+    if stage == "pd":
+        new["pi"] = None
+    return new
+
+
+def clicked_gains(click_data) -> tuple[float, float] | None:
+    """The ``(x, y)`` of a Plotly click (any trace: the stability map's heatmap covers the
+    plane, so a click anywhere reports its cell), or None when it holds no point."""
+    try:
+        point = click_data["points"][0]
+        return _finite(point["x"]), _finite(point["y"])
+    except (KeyError, IndexError, TypeError, ValueError):
+        return None
+
+
+def format_gain(value: float) -> str:
+    """Gains as shown and typed: 6 significant digits (the map's cells are far coarser)."""
+    return f"{value:.6g}"
+
+
+def _number_text(value: float) -> str:
+    return repr(float(value))
