@@ -6,8 +6,9 @@ from ``wgc`` through this module, cached on frozen inputs.
 (figures, tables, readout, URL), so a benchmark can time exactly what a callback does.
 
 Caching follows the data flow: stage 1 and its stability map depend on the car, tau and
-the PD grid only, so a click on a plane reuses them; stage 2, its map and the full-loop
-verdict depend on the PD gains too; the simulation on the four gains and the road.
+the PD grid only, so a click on a plane reuses them (the core caches ``design_pd``,
+``design_pi`` and ``plane_map``); the verdicts of the centres and of the selected points,
+and the simulation, are cached here on their frozen arguments.
 """
 
 from __future__ import annotations
@@ -20,8 +21,6 @@ import numpy as np
 import wgc
 import wgc.design
 import wgc.loop
-import wgc.road
-import wgc.simulate
 import wgc.stability
 
 from ._state import STAGE_GAINS, Inputs, parse
@@ -49,32 +48,20 @@ def _design_key(inputs: Inputs) -> tuple:
 
 
 # -- cached calls into wgc ---------------------------------------------------------------------
-@functools.lru_cache(maxsize=32)
-def _design(key: tuple, pd_gains: tuple[float, float] | None = None):
-    car, *options = key
-    kwargs = dict(zip(_DESIGN_OPTIONS, options))
-    if pd_gains is not None:
-        kwargs["kf"], kwargs["kd"] = pd_gains
-    return wgc.design.design(car, **kwargs)
-
-
 def _stage1(key: tuple):
-    return _design(key).pd
+    car, *options = key
+    return wgc.design.design(car, **dict(zip(_DESIGN_OPTIONS, options)), all_centers=True).pd
 
 
-@functools.lru_cache(maxsize=64)
 def _stage2(key: tuple, pd_gains: tuple[float, float]):
-    # the PD centre is what design() uses by default: share that cache entry
-    if pd_gains == tuple(_stage1(key).gains):
-        return _design(key).pi
-    return _design(key, pd_gains).pi
+    car, *options = key
+    kf, kd = pd_gains
+    return wgc.design.design(car, **dict(zip(_DESIGN_OPTIONS, options)), kf=kf, kd=kd,
+                             all_centers=True).pi
 
 
-@functools.lru_cache(maxsize=64)
-def _map(key: tuple, pd_gains: tuple[float, float] | None):
-    stage = _stage1(key) if pd_gains is None else _stage2(key, pd_gains)
-    g1_lim, g2_lim = wgc.design.plane_window(stage)
-    return wgc.stability.stability_map(stage.plane, g1_lim, g2_lim)
+def _map(stage):
+    return wgc.design.plane_map(stage)  # cached in the core on the stage
 
 
 @functools.lru_cache(maxsize=512)
@@ -89,18 +76,22 @@ def _loop_verdict(car, tau: float, kf: float, kd: float, kp: float, ki: float):
 
 @functools.lru_cache(maxsize=8)
 def _road(road_class: str, speed_mps: float):
+    import wgc.road
+
     return wgc.road.road_profile(road_class=road_class, speed_mps=speed_mps)
 
 
 @functools.lru_cache(maxsize=16)
 def _simulation(car, tau: float, gains: tuple[float, float, float, float], road_class: str,
                 speed_mps: float):
+    import wgc.simulate
+
     return wgc.simulate.simulate(car, wgc.simulate.Gains(*gains), tau=tau,
                                  road=_road(road_class, speed_mps))
 
 
 def clear_caches() -> None:
-    for f in (_design, _stage2, _map, _inner_verdict, _loop_verdict, _road, _simulation):
+    for f in (_inner_verdict, _loop_verdict, _road, _simulation):
         f.cache_clear()
 
 
@@ -154,7 +145,7 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     car, tau = inputs.car, inputs.tau
     try:
         pd_stage = _stage1(key)
-        pd_map = _map(key, None)
+        pd_map = _map(pd_stage)
     except ValueError as exc:
         return None, {_field_of(exc): _message(exc)}
     pd_gains, pd_source = _selected(state, "pd", pd_stage)
@@ -167,7 +158,7 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     pi_view, pi_error = None, None
     try:
         pi_stage = _stage2(key, pd_gains)
-        pi_map = _map(key, pd_gains)
+        pi_map = _map(pi_stage)
     except ValueError as exc:  # e.g. no PI region for an unstable inner loop
         pi_error = str(exc)
         pi_stage = None
@@ -190,6 +181,8 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
         loop = pi_view.verdict if pi_view is not None else _loop_verdict(car, tau, *gains)
         try:
             simulation = _simulation(car, tau, gains, inputs.road, inputs.speed_mps)
+        except ImportError:  # the simulation lands in the core later than the design
+            simulation_error = "the simulation is not available in this build"
         except ValueError as exc:
             if _field_of(exc) in ("speed", "road"):
                 return None, {_field_of(exc): _message(exc)}
@@ -248,6 +241,8 @@ def psd_curves(simulation, *, show_active: bool = True, max_hz: float = PSD_MAX_
     for side in ("passive", "active"):
         if side == "active" and not show_active:
             continue
+        import wgc.simulate
+
         f, pxx = wgc.simulate.psd(np.asarray(getattr(simulation, side)["body_acceleration"]), dt)
         keep = (f > 0) & (f <= max_hz)
         curves[side] = (f[keep].astype(np.float32), pxx[keep].astype(np.float32))
@@ -299,3 +294,48 @@ def full_update(state: dict) -> dict:
         "hints": _panels.omega_hints(result),
         "shown_gains": _panels.shown_gains(result),
     }
+
+
+# -- the method page's numbers -----------------------------------------------------------------
+#: what the paper prints (Section 2-3), for the side-by-side table; the source of each is
+#: named in the method page
+PAPER = {
+    "plant_num": (-0.019908, 1.7927e-8, -9.5276),
+    "plant_den": (1.0, 11.9446, 3518.955, 5716.5781, 142914.4519),
+    "kf_star": 15000.0, "pd_omega_max": 15.8, "pd_gains": (-1703.0, -1421.0),
+    "pi_gains_printed": "(-5185, -120) 20870",
+    "improvement_pct": {"body_displacement": 16.6, "body_acceleration": 21.0},
+}
+
+
+@functools.lru_cache(maxsize=1)
+def method_numbers() -> dict:
+    """Every number of the method page, computed by the core (nothing typed in)."""
+    car = wgc.QuarterCar()
+    text_car = wgc.QuarterCar(m1=338.8, k2=15000.0)  # the values in the paper's text
+    auto = wgc.design.design(car)
+    paper_grid = wgc.design.design(car, pd_omega_max=PAPER["pd_omega_max"])
+    printed = wgc.design.design(car, pd_omega_max=PAPER["pd_omega_max"], center="printed")
+    paper_pd = wgc.design.design(car, kf=PAPER["pd_gains"][0], kd=PAPER["pd_gains"][1])
+    slow = wgc.design.design(car, tau=0.2)
+    pd_map = wgc.design.plane_map(auto.pd)
+    kf_wgc = auto.pd.gains[0]
+    column = int(np.argmin(np.abs(np.asarray(pd_map.g1) - kf_wgc)))
+    stable_kd = np.asarray(pd_map.g2)[np.asarray(pd_map.stable)[:, column]]
+    numbers = {
+        "plant": car.plant_num_den(), "text_plant": text_car.plant_num_den(),
+        "auto": auto, "paper_grid": paper_grid, "printed": printed, "paper_pd": paper_pd,
+        "slow": slow, "slow_verdict": _inner_verdict(car, 0.2, *map(float, slow.pd.gains)),
+        "column_kf": float(np.asarray(pd_map.g1)[column]),
+        "column_cell": float(pd_map.g2[1] - pd_map.g2[0]),
+        "stable_kd": (float(stable_kd.min()), float(stable_kd.max())) if stable_kd.size else None,
+        "region_kd": (float(np.min(auto.pd.g2)), float(np.max(auto.pd.g2))),
+        "improvement_pct": None,
+    }
+    try:
+        sim = _simulation(car, 0.1, (*map(float, auto.pd.gains), *map(float, auto.pi.gains)),
+                          "C", 30.0)
+        numbers["improvement_pct"] = dict(sim.improvement_pct)
+    except ImportError:
+        pass
+    return numbers

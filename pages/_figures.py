@@ -41,9 +41,23 @@ TIME_ROWS = (
 )
 
 
+#: a small template of our own: plotly_white alone would add 7 kB to every figure
+_AXIS = dict(gridcolor="#e5e5e5", linecolor="#444444", showline=True, ticks="outside",
+             zerolinecolor="#bdbdbd", automargin=True)
+TEMPLATE = go.layout.Template(layout=dict(
+    paper_bgcolor="#ffffff", plot_bgcolor="#ffffff", xaxis=_AXIS, yaxis=_AXIS,
+    hoverlabel=dict(font=dict(size=14))))
+
+
+def _f32(values) -> np.ndarray:
+    """Drawn coordinates as float32: half the payload, far below a pixel's resolution."""
+    return np.asarray(values, dtype=np.float32)
+
+
 def _base_layout(fig: go.Figure, **kwargs) -> go.Figure:
-    fig.update_layout(font=FONT, template="plotly_white", margin=dict(l=70, r=20, t=50, b=55),
-                      legend=dict(font=dict(size=13)), **kwargs)
+    defaults = dict(font=FONT, template=TEMPLATE, margin=dict(l=70, r=20, t=50, b=55),
+                    legend=dict(font=dict(size=13)))
+    fig.update_layout(**{**defaults, **kwargs})
     return fig
 
 
@@ -76,7 +90,7 @@ def plane_figure(view, *, title: str) -> go.Figure:
                                          line=dict(color="#7f7f7f", width=1))))
     branch_g1, branch_g2, branch_omega = smap.branches
     fig.add_trace(go.Scatter(
-        x=np.asarray(branch_g1), y=np.asarray(branch_g2), customdata=np.asarray(branch_omega),
+        x=_f32(branch_g1), y=_f32(branch_g2), customdata=_f32(branch_omega),
         mode="lines", line=BRANCHES, name="higher-frequency branches", connectgaps=False,
         hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
                        f"{y_name} = %{{y:.5g}}<extra>locus branch</extra>")))
@@ -91,7 +105,7 @@ def plane_figure(view, *, title: str) -> go.Figure:
         name=f"real-root line {x_name if line_is_vertical else y_name} = {stage.real_root_value:.6g}",
         hovertemplate=f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}<extra>real-root line</extra>"))
     fig.add_trace(go.Scatter(
-        x=np.asarray(stage.g1), y=np.asarray(stage.g2), customdata=np.asarray(stage.omega),
+        x=_f32(stage.g1), y=_f32(stage.g2), customdata=_f32(stage.omega),
         mode="lines", line=BOUNDARY, name=f"boundary, omega ≤ {stage.omega_max:.4g} rad/s",
         hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
                        f"{y_name} = %{{y:.5g}}<extra>boundary</extra>")))

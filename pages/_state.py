@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from urllib.parse import parse_qsl, urlencode
 
 from wgc import ParameterError, QuarterCar
+from wgc.centers import CENTER_RULES  # rule -> label, defined once in the core
 from wgc.limits import MAX_SPEED_MPS, MAX_TAU_S, MODEL_BOUNDS
 from wgc.loop import check_tau
 
@@ -59,13 +60,6 @@ NUMERIC_FIELDS = (
 _NUMERIC = {f.name: f for f in NUMERIC_FIELDS}
 _AUTO = ("pd_omega_max", "pi_omega_max")
 
-#: the centre rules of the core, with the labels the page shows
-CENTER_RULES = {
-    "eq12": "WGC, eq. 12 (reflections on the real-root line)",
-    "printed": "as printed in the paper (reflections on kf = 0)",
-    "centroid": "area centroid of the region",
-    "stable-centroid": "centroid of the exact stable set",
-}
 #: ISO 8608 road classes
 ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 #: gain names of each stage (horizontal, vertical axis of its plane)
