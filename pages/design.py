@@ -32,9 +32,10 @@ def _numeric_input(field, value):
         extra.append(html.Div(id=_ids.FIELD_HINT[field.name], className="hint"))
     return html.Div([
         html.Label([field.label, html.Span(f" [{field.unit}]", className="unit")],
+                   title=f"{field.label}: {field.rule} {field.unit}",
                    htmlFor=_ids.FIELD[field.name]),
         dcc.Input(id=_ids.FIELD[field.name], type="text", value=value, debounce=True,
-                  placeholder=field.rule, title=f"{field.label}: {field.rule} {field.unit}",
+                  placeholder=field.rule,
                   inputMode="decimal", autoComplete="off", className="field-input"),
         *extra,
         html.Div(id=_ids.FIELD_ERROR[field.name], className="field-error", role="alert"),
@@ -204,7 +205,8 @@ def sync_inputs(search, preset, pd_click, pi_click, apply, submits, back, fields
     new, gain_error = next_state(ctx.triggered_id, current, search=search, pd_click=pd_click,
                                  pi_click=pi_click, typed=typed, shown=shown)
     if new == current:
-        return dict(fields=no_update, selection=no_update, gain_error=gain_error)
+        return dict(fields={name: no_update for name in STATE_FIELDS}, selection=no_update,
+                    gain_error=gain_error)
     return dict(fields={name: new[name] for name in STATE_FIELDS},
                 selection={"pd": new["pd"], "pi": new["pi"]}, gain_error=gain_error)
 
