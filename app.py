@@ -16,6 +16,12 @@ app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
 server = app.server
 
 
+@server.route("/healthz")
+def healthz():
+    """Cheap liveness probe for the container's HEALTHCHECK."""
+    return {"status": "ok"}
+
+
 def _nav():
     links = []
     for page in dash.page_registry.values():
