@@ -27,7 +27,7 @@ from ._state import STAGE_GAINS, Inputs, parse
 
 __all__ = [
     "StageView", "Result", "compute", "full_update", "DISPLAY_POINTS", "PSD_MAX_HZ",
-    "display_series", "psd_curves", "clear_caches",
+    "display_series", "psd_curves", "road_height", "clear_caches",
 ]
 
 #: samples per drawn time series (the simulation itself runs at 1 kHz)
@@ -119,7 +119,7 @@ class Result:
     gains: tuple | None           # (kf, kd, kp, ki), None without PI gains
     loop: object | None           # StabilityReport of the full loop
     simulation: object | None
-    simulation_error: str | None
+    simulation_error: tuple[str, str] | None  # (field or "design", message)
 
     @property
     def stable(self) -> bool:
@@ -186,7 +186,9 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
         except ValueError as exc:
             if _field_of(exc) in ("speed", "road"):
                 return None, {_field_of(exc): _message(exc)}
-            simulation_error = str(exc)
+            # e.g. a tau that is no multiple of the 1 ms step: the design stands, the
+            # simulation cannot run; the message goes next to the field it names
+            simulation_error = (_field_of(exc), _message(exc))
     return Result(inputs=inputs, state=state, pd=pd_view, pi=pi_view, pi_error=pi_error,
                   gains=gains, loop=loop, simulation=simulation,
                   simulation_error=simulation_error), {}
@@ -224,36 +226,35 @@ def display_series(simulation, max_points: int = DISPLAY_POINTS) -> dict:
     t = np.asarray(simulation.t_s)
     stride = max(1, int(np.ceil(t.size / max_points)))
     cut = _cut_index(simulation)
-    series = {"road": (np.asarray(_road_of(simulation))[::stride]
+    series = {"road": (np.asarray(road_height(simulation))[::stride]
                        * _DISPLAY_SCALE["road"]).astype(np.float32)}
     for side in ("passive", "active"):
+        outputs = getattr(simulation, side)
+        if outputs is None:  # the core does not simulate an unstable loop
+            continue
         for name in TIME_OUTPUTS:
-            values = np.asarray(getattr(simulation, side)[name])[:cut if side == "active" else None]
+            values = np.asarray(outputs[name])[:cut if side == "active" else None]
             series[f"{side}.{name}"] = (values[::stride] * _DISPLAY_SCALE[name]).astype(np.float32)
     return {"t0": float(t[0]), "dt": float(t[stride] - t[0]) if t.size > stride else 1.0,
             "series": series}
 
 
 def psd_curves(simulation, *, show_active: bool = True, max_hz: float = PSD_MAX_HZ) -> dict:
-    """PSD of body acceleration (passive and, when ``show_active``, active) up to ``max_hz``."""
-    dt = float(simulation.t_s[1] - simulation.t_s[0])
+    """PSD of body acceleration (Welch, by the core) of the passive and, when
+    ``show_active``, the active car, up to ``max_hz``."""
+    f_hz, pxx = simulation.psd("body_acceleration")
+    keep = (f_hz > 0) & (f_hz <= max_hz)
     curves = {}
     for side in ("passive", "active"):
-        if side == "active" and not show_active:
+        if pxx.get(side) is None or (side == "active" and not show_active):
             continue
-        import wgc.simulate
-
-        f, pxx = wgc.simulate.psd(np.asarray(getattr(simulation, side)["body_acceleration"]), dt)
-        keep = (f > 0) & (f <= max_hz)
-        curves[side] = (f[keep].astype(np.float32), pxx[keep].astype(np.float32))
+        curves[side] = (f_hz[keep].astype(np.float32), np.asarray(pxx[side])[keep].astype(np.float32))
     return curves
 
 
-def _road_of(simulation):
-    for name in ("road_m", "road", "h_m", "road_height_m", "h"):
-        if hasattr(simulation, name):
-            return getattr(simulation, name)
-    raise AttributeError("Simulation has no road height")
+def road_height(simulation) -> np.ndarray:
+    """The road height h (m) on ``simulation.t_s``."""
+    return simulation.h_m
 
 
 def _cut_index(simulation):
@@ -267,7 +268,8 @@ def _cut_index(simulation):
 def full_update(state: dict) -> dict:
     """Everything the design page's main callback returns for ``state``, by output name:
     ``errors`` ({field: message}; when not empty every other key is absent, so the page
-    keeps its last good results), ``query``, ``pd_figure``, ``pi_figure``, ``time_figure``,
+    keeps its last good results), ``notes`` ({field: message} that do not stop the design,
+    e.g. a tau the simulation cannot delay exactly), ``query``, ``pd_figure``, ``pi_figure``, ``time_figure``,
     ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``."""
     from . import _figures, _panels
 
@@ -277,17 +279,22 @@ def full_update(state: dict) -> dict:
     from ._state import to_query
 
     sim = result.simulation
-    show_active = result.stable and sim is not None and bool(sim.stable)
+    no_simulation = ("No simulation: " + (result.simulation_error[1] if result.simulation_error
+                                          else "there are no PI gains for these PD gains"))
+    show_active = (result.stable and sim is not None and bool(sim.stable)
+                   and sim.active is not None)
     return {
         "errors": {},
         "query": to_query(state),
-        "pd_figure": _figures.plane_figure(result.pd, title="Stage 1: PD plane (inner loop)"),
-        "pi_figure": (_figures.plane_figure(result.pi, title="Stage 2: PI plane (outer loop)")
+        "pd_figure": _figures.plane_figure(result.pd, title="Stage 1: PD plane"),
+        "pi_figure": (_figures.plane_figure(result.pi, title="Stage 2: PI plane")
                       if result.pi is not None else _figures.empty_plane(result.pi_error)),
+        "notes": {result.simulation_error[0]: "simulation: " + result.simulation_error[1]}
+                 if result.simulation_error else {},
         "time_figure": (_figures.time_figure(display_series(sim), show_active=show_active)
-                        if sim is not None else _figures.empty_figure("No simulation")),
-        "psd_figure": (_figures.psd_figure(psd_curves(sim, show_active=show_active)) if sim is not None
-                       else _figures.empty_figure("No simulation")),
+                        if sim is not None else _figures.empty_figure(no_simulation)),
+        "psd_figure": (_figures.psd_figure(psd_curves(sim, show_active=show_active))
+                       if sim is not None else _figures.empty_figure(no_simulation)),
         "rms_table": _panels.rms_table(sim, show_active=show_active),
         "readout": _panels.readout(result),
         "banner": _panels.banner(result),

@@ -57,10 +57,11 @@ def design_json(result) -> str:
         "pi_error": result.pi_error,
         "inner_loop": _report(result.pd.verdict),
         "full_loop": _report(result.loop),
-        "rms": ({side: {k: float(v) for k, v in sim.rms[side].items()} for side in sim.rms}
-                if sim is not None else None),
-        "improvement_pct": ({k: float(v) for k, v in sim.improvement_pct.items()}
-                            if sim is not None and result.stable else None),
+        "rms": ({side: ({k: float(v) for k, v in values.items()} if values else None)
+                 for side, values in sim.rms.items()} if sim is not None else None),
+        "improvement_pct": ({k: (None if v is None else float(v))
+                             for k, v in sim.improvement_pct.items()}
+                            if sim is not None and sim.improvement_pct else None),
     }
     return json.dumps(data, indent=2)
 
@@ -85,15 +86,16 @@ def simulation_csv(result) -> str:
     sim = result.simulation
     if sim is None:
         return "no simulation\n"
-    from ._compute import _road_of
+    from ._compute import road_height
 
-    columns = {"t_s": np.asarray(sim.t_s), "road_m": np.asarray(_road_of(sim))}
+    columns = {"t_s": np.asarray(sim.t_s), "road_m": np.asarray(road_height(sim))}
     n = columns["t_s"].size
     for side in ("passive", "active"):
+        outputs = getattr(sim, side) or {}  # no active side for an unstable loop
         for name in RMS_OUTPUTS:
-            if name in getattr(sim, side):
+            if name in outputs:
                 values = np.full(n, np.nan)
-                data = np.asarray(getattr(sim, side)[name])
+                data = np.asarray(outputs[name])
                 values[:data.size] = data
                 columns[f"{side}_{name}"] = values
     out = io.StringIO()

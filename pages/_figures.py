@@ -85,13 +85,13 @@ def plane_figure(view, *, title: str) -> go.Figure:
         hovertemplate=(f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}<br>"
                        "roots in the right half-plane: %{z}<extra>click to select</extra>")))
     # the heatmap has no legend entry of its own
-    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name="stable set (exact)",
+    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name="stable set",
                              marker=dict(symbol="square", size=14, color=STABLE_FILL,
                                          line=dict(color="#7f7f7f", width=1))))
     branch_g1, branch_g2, branch_omega = smap.branches
     fig.add_trace(go.Scatter(
         x=_f32(branch_g1), y=_f32(branch_g2), customdata=_f32(branch_omega),
-        mode="lines", line=BRANCHES, name="higher-frequency branches", connectgaps=False,
+        mode="lines", line=BRANCHES, name="other locus branches", connectgaps=False,
         hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
                        f"{y_name} = %{{y:.5g}}<extra>locus branch</extra>")))
     closing = np.asarray(stage.closing, dtype=float)
@@ -102,11 +102,11 @@ def plane_figure(view, *, title: str) -> go.Figure:
         fig.add_hline(y=stage.real_root_value, line=REAL_ROOT)
     fig.add_trace(go.Scatter(
         x=closing[:, 0], y=closing[:, 1], mode="lines", line=CLOSING,
-        name=f"real-root line {x_name if line_is_vertical else y_name} = {stage.real_root_value:.6g}",
+        name=f"real-root line {x_name if line_is_vertical else y_name} = {stage.real_root_value:.5g}",
         hovertemplate=f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}<extra>real-root line</extra>"))
     fig.add_trace(go.Scatter(
         x=_f32(stage.g1), y=_f32(stage.g2), customdata=_f32(stage.omega),
-        mode="lines", line=BOUNDARY, name=f"boundary, omega ≤ {stage.omega_max:.4g} rad/s",
+        mode="lines", line=BOUNDARY, name=f"boundary, ω ≤ {stage.omega_max:.4g}",
         hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
                        f"{y_name} = %{{y:.5g}}<extra>boundary</extra>")))
     warnings = []
@@ -116,7 +116,7 @@ def plane_figure(view, *, title: str) -> go.Figure:
         symbol, colour, label = CENTRE_STYLE.get(rule, ("circle", "#000000", rule))
         stable = bool(view.centre_verdicts[rule].stable)
         chosen = rule == stage.center
-        name = label + (" (chosen)" if chosen else "") + ("" if stable else " - NOT stabilising")
+        name = label + (" (chosen)" if chosen else "") + ("" if stable else ": NOT stable")
         if chosen and not stable:
             warnings.append(f"The {label} centre is not stabilising")
         fig.add_trace(go.Scatter(
@@ -130,19 +130,21 @@ def plane_figure(view, *, title: str) -> go.Figure:
     fig.add_trace(go.Scatter(
         x=[sx], y=[sy], mode="markers",
         name=f"selected ({SOURCE_LABEL.get(view.source, view.source)})"
-             + ("" if selected_ok else " - NOT stable"),
-        marker=dict(symbol="x-thin-open" if not selected_ok else "x", size=18, color="#000000",
-                    line=dict(color="#000000", width=3)),
+             + ("" if selected_ok else ": NOT stable"),
+        marker=dict(symbol="x-thin", size=22, color="#000000",
+                    line=dict(color="#000000" if selected_ok else "#a00000", width=3.5)),
         hovertemplate=f"selected<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>"))
     if warnings:
         fig.add_annotation(text="; ".join(warnings) + ".", xref="paper", yref="paper", x=0.5,
                            y=1.0, yanchor="bottom", showarrow=False,
                            font=dict(size=14, color="#a00000"), bgcolor="#fff3f3")
     x_range, y_range = _cell_range(smap.g1), _cell_range(smap.g2)
-    _base_layout(fig, title=dict(text=title, x=0.01, y=0.98), clickmode="event",
-                 hovermode="closest", uirevision=f"{stage.names}{x_range}{y_range}",
-                 legend=dict(orientation="h", y=-0.18, x=0, font=dict(size=12)),
-                 margin=dict(l=75, r=15, t=60, b=10))
+    _base_layout(fig, title=dict(text=title, x=0.01, y=0.985, font=dict(size=16)),
+                 clickmode="event", hovermode="closest",
+                 uirevision=f"{stage.names}{x_range}{y_range}",
+                 legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=12),
+                             entrywidth=0.5, entrywidthmode="fraction"),
+                 margin=dict(l=75, r=15, t=40, b=10))
     fig.update_xaxes(title_text=x_name, range=x_range, showgrid=False, zeroline=False)
     fig.update_yaxes(title_text=y_name, range=y_range, showgrid=False, zeroline=False)
     return fig

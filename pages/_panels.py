@@ -13,11 +13,11 @@ __all__ = ["rms_table", "readout", "banner", "omega_hints", "shown_gains", "verd
 
 #: (output, label, unit, factor to that unit) of the RMS table
 RMS_ROWS = (
-    ("body_displacement", "body displacement z1", "mm", 1e3),
-    ("body_acceleration", "body acceleration z1''", "m/s²", 1.0),
-    ("suspension_deflection", "suspension deflection z1 - z2", "mm", 1e3),
-    ("tire_deflection", "tire deflection z2 - h", "mm", 1e3),
-    ("actuator_force", "actuator force fu", "N", 1.0),
+    ("body_displacement", "body z1", "mm", 1e3),
+    ("body_acceleration", "body z1''", "m/s²", 1.0),
+    ("suspension_deflection", "suspension z1 - z2", "mm", 1e3),
+    ("tire_deflection", "tire z2 - h", "mm", 1e3),
+    ("actuator_force", "actuator fu", "N", 1.0),
 )
 SOURCE_TEXT = {"clicked": "clicked on the plane", "typed": "typed"}
 
@@ -112,12 +112,12 @@ def rms_table(sim, *, show_active: bool):
     if sim is None:
         return html.P("No simulation.")
     header = html.Tr([html.Th("output"), html.Th("unit"), html.Th("passive"),
-                      html.Th("active"), html.Th("improvement")])
+                      html.Th("active"), html.Th("better by")])
     rows = [header]
     for name, label, unit, factor in RMS_ROWS:
-        passive = sim.rms["passive"].get(name)
-        active = sim.rms["active"].get(name) if show_active else None
-        improvement = sim.improvement_pct.get(name) if show_active else None
+        passive = (sim.rms["passive"] or {}).get(name)
+        active = (sim.rms["active"] or {}).get(name) if show_active else None
+        improvement = (sim.improvement_pct or {}).get(name) if show_active else None
         rows.append(html.Tr([
             html.Td(label), html.Td(unit),
             html.Td("-" if passive is None else f"{passive * factor:.4g}"),

@@ -111,7 +111,7 @@ def layout(**query):
         html.Div([
             _inputs_panel(state),
             html.Div([
-                html.Div([_graph(_ids.PD_GRAPH, 520), _graph(_ids.PI_GRAPH, 520)],
+                html.Div([_graph(_ids.PD_GRAPH, 600), _graph(_ids.PI_GRAPH, 600)],
                          className="planes"),
                 html.P("Click anywhere on a plane to select gains there; the shaded set is "
                        "where the loop is stable (right-half-plane roots counted exactly, "
@@ -251,11 +251,12 @@ def outputs_for(state: dict, search) -> dict:
                     hints={name: no_update for name in _ids.FIELD_HINT},
                     gains={name: no_update for name in GAIN_NAMES})
     same_url = from_query(search or "") == state
+    messages.update({name: text for name, text in update["notes"].items() if name in messages})
     return dict(
         pd_figure=update["pd_figure"], pi_figure=update["pi_figure"],
         time_figure=update["time_figure"], psd_figure=update["psd_figure"],
         rms_table=update["rms_table"], readout=update["readout"], banner=update["banner"],
-        errors=messages, design_error="", hints=update["hints"],
+        errors=messages, design_error=update["notes"].get("design", ""), hints=update["hints"],
         gains=update["shown_gains"], shown_gains=update["shown_gains"],
         search=no_update if same_url else update["query"], last_query=update["query"],
     )
