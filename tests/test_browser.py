@@ -1,34 +1,199 @@
 """Real-browser tests of the app in headless Chromium (dash[testing], Selenium).
 
 Run with ``pytest --headless`` (``make test``); conftest.py points Selenium at the system
-Chromium. The component ids come from ``pages/_ids.py``.
+Chromium. Component ids come from ``pages/_ids.py``; where to click comes from the core's
+own stability map, so the tests know which points are stable.
 """
 
 import time
+from urllib.parse import parse_qsl, urlparse
 
+import numpy as np
 import pytest
 from selenium.webdriver.common.action_chains import ActionChains
-from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
 
 from app import app
-from pages import _ids
+from pages import _compute, _ids
+from pages._figures import _cell_range
+from pages._state import DEFAULT_STATE, from_query, to_query
 
-TIMEOUT = 20
+TIMEOUT = 30
 
 
 def _wait_for_design(dash_duo):
     dash_duo.wait_for_element(f"#{_ids.READOUT} table", timeout=TIMEOUT)
-    dash_duo.wait_for_element(f"#{_ids.PD_GRAPH} .heatmaplayer image, "
-                              f"#{_ids.PD_GRAPH} .hm image", timeout=TIMEOUT)
+    dash_duo.wait_for_element(f"#{_ids.PD_GRAPH} .heatmaplayer image", timeout=TIMEOUT)
+    dash_duo.wait_for_element(f"#{_ids.RMS_TABLE} table", timeout=TIMEOUT)
 
 
-def _text(dash_duo, element_id):
-    return dash_duo.find_element(f"#{element_id}").text
+def _text(dash_duo, selector):
+    return dash_duo.find_element(selector).text
+
+
+def _wait_until(predicate, timeout=TIMEOUT, message="condition"):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {message}")
+
+
+def _type(dash_duo, element_id, text):
+    element = dash_duo.find_element(f"#{element_id}")
+    element.send_keys(Keys.CONTROL, "a")
+    element.send_keys(Keys.BACKSPACE)
+    element.send_keys(text, Keys.ENTER)
+
+
+def _click_plane(dash_duo, graph_id, view, x, y):
+    """A real pointer click at data point (x, y) of a plane (TESTING.md: move, pause, click)."""
+    area = dash_duo.find_element(f"#{graph_id} .nsewdrag")
+    x_range, y_range = _cell_range(view.map.g1), _cell_range(view.map.g2)
+    fx = (x - x_range[0]) / (x_range[1] - x_range[0])
+    fy = (y - y_range[0]) / (y_range[1] - y_range[0])
+    width, height = area.size["width"], area.size["height"]
+    dx, dy = int(round((fx - 0.5) * width)), int(round((0.5 - fy) * height))
+    ActionChains(dash_duo.driver).move_to_element_with_offset(area, dx, dy).pause(0.2) \
+        .click().perform()
+
+
+def _cell(view, *, stable, far_from):
+    """A cell centre of the map that is (un)stable, as far as possible from ``far_from``
+    (in window-relative distance), so the click lands on the heatmap itself."""
+    g1, g2 = np.meshgrid(view.map.g1, view.map.g2)
+    mask = np.asarray(view.map.stable) == stable
+    span1, span2 = np.ptp(view.map.g1), np.ptp(view.map.g2)
+    distance = np.full(g1.shape, np.inf)
+    for p1, p2 in far_from:
+        distance = np.minimum(distance, np.hypot((g1 - p1) / span1, (g2 - p2) / span2))
+    # stay off the plot's edges (the legend and the axes)
+    inner = (np.abs(g1 - g1.mean()) < 0.42 * span1) & (np.abs(g2 - g2.mean()) < 0.42 * span2)
+    score = np.where(mask & inner, distance, -1.0)
+    i, j = np.unravel_index(np.argmax(score), score.shape)
+    assert score[i, j] > 0, "no such cell"
+    return float(g1[i, j]), float(g2[i, j])
+
+
+@pytest.fixture(scope="module")
+def default_result():
+    result, errors = _compute.compute(dict(DEFAULT_STATE))
+    assert not errors
+    return result
 
 
 def test_design_page_loads_without_console_errors(dash_duo):
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
-    assert "kf" in _text(dash_duo, _ids.READOUT)
+    assert "centre: WGC eq. 12" in _text(dash_duo, f"#{_ids.READOUT}")
+    assert "%" in _text(dash_duo, f"#{_ids.RMS_TABLE}")
+    assert dash_duo.driver.execute_script(
+        "return document.documentElement.scrollWidth <= window.innerWidth")
+    assert dash_duo.get_logs() == []
+
+
+def test_changing_tau_changes_the_wgc(dash_duo):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    before = _text(dash_duo, "#readout-kf")
+    _type(dash_duo, _ids.FIELD["tau"], "0.12")
+    after = _wait_until(lambda: (_text(dash_duo, "#readout-kf") != before
+                                 and _text(dash_duo, "#readout-kf")), message="a new kf")
+    expected = _compute.compute({**DEFAULT_STATE, "tau": "0.12"})[0].pd.stage.gains[0]
+    assert after == f"{expected:.6g}"
+    assert dict(parse_qsl(urlparse(dash_duo.driver.current_url).query))["tau"] == "0.12"
+    assert dash_duo.get_logs() == []
+
+
+def test_click_on_pd_plane_selects_redraws_pi_and_changes_rms(dash_duo, default_result):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    pd = default_result.pd
+    target = _cell(pd, stable=True, far_from=list(pd.stage.centers.values()))
+    rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
+    kf_before = _text(dash_duo, "#readout-kf")
+    pi_path = dash_duo.find_element(f"#{_ids.PI_GRAPH} .scatterlayer").get_attribute("innerHTML")
+    started = time.monotonic()
+    _click_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
+    _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != rms_before,
+                message="a new RMS table")
+    elapsed = time.monotonic() - started
+    print(f"click to RMS table: {elapsed * 1000:.0f} ms")
+    kf_after = _text(dash_duo, "#readout-kf")
+    assert kf_after != kf_before
+    # the selected point is the clicked cell (to the cell size)
+    cell = np.diff(pd.map.g1[:2])[0]
+    assert abs(float(kf_after) - target[0]) <= cell
+    assert "clicked on the plane" in _text(dash_duo, f"#{_ids.READOUT}")
+    _wait_until(lambda: dash_duo.find_element(f"#{_ids.PI_GRAPH} .scatterlayer")
+                .get_attribute("innerHTML") != pi_path, message="a redrawn PI plane")
+    assert _text(dash_duo, f"#{_ids.BANNER}") == ""
+    state = from_query(urlparse(dash_duo.driver.current_url).query)
+    assert state["pd"]["source"] == "clicked"
+    assert dash_duo.get_logs() == []
+
+
+def test_click_in_unstable_area_shows_banner_and_back_to_wgc(dash_duo, default_result):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    pd = default_result.pd
+    stable = np.argwhere(np.asarray(pd.map.stable))
+    stable_points = [(pd.map.g1[j], pd.map.g2[i]) for i, j in stable[:: max(1, len(stable) // 50)]]
+    target = _cell(pd, stable=False, far_from=stable_points)
+    _click_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
+    banner = _wait_until(lambda: _text(dash_duo, f"#{_ids.BANNER}"), message="the banner")
+    assert "Unstable" in banner
+    # the planes stay usable: back to the WGC clears the banner
+    dash_duo.find_element(f"#{_ids.BACK_TO_WGC}").click()
+    _wait_until(lambda: _text(dash_duo, f"#{_ids.BANNER}") == "", message="no banner")
+    assert "centre: WGC eq. 12" in _text(dash_duo, f"#{_ids.READOUT}")
+    assert dash_duo.get_logs() == []
+
+
+def test_shared_url_restores_the_view_and_back_button_works(dash_duo):
+    state = {**DEFAULT_STATE, "tau": "0.12", "center": "printed",
+             "pd": {"kf": 3000.0, "kd": -1000.0, "source": "typed"}}
+    dash_duo.start_server(app)
+    dash_duo.wait_for_page(url=dash_duo.server_url + "/" + to_query(state), timeout=TIMEOUT)
+    _wait_for_design(dash_duo)
+    assert dash_duo.find_element(f"#{_ids.FIELD['tau']}").get_attribute("value") == "0.12"
+    assert _text(dash_duo, "#readout-kf") == "3000" and _text(dash_duo, "#readout-kd") == "-1000"
+    assert "typed" in _text(dash_duo, f"#{_ids.READOUT}")
+    assert dash_duo.find_element(f"#{_ids.CENTER} input[value='printed']").is_selected()
+    # a change pushes a new URL; the browser's back button returns to the shared view
+    _type(dash_duo, _ids.FIELD["m1"], "300")
+    _wait_until(lambda: "m1=300" in dash_duo.driver.current_url, message="the new URL")
+    dash_duo.driver.back()
+    _wait_until(lambda: dash_duo.find_element(f"#{_ids.FIELD['m1']}").get_attribute("value")
+                == "338", message="m1 restored")
+    _wait_until(lambda: _text(dash_duo, "#readout-kf") == "3000", message="kf restored")
+    assert dash_duo.get_logs() == []
+
+
+def test_bad_input_shows_message_and_keeps_results(dash_duo):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    readout = _text(dash_duo, f"#{_ids.READOUT}")
+    _type(dash_duo, _ids.FIELD["m1"], "-5")
+    message = _wait_until(lambda: _text(dash_duo, f"#{_ids.FIELD_ERROR['m1']}"),
+                          message="the m1 message")
+    assert "between" in message
+    _type(dash_duo, _ids.FIELD["m2"], "abc")
+    _wait_until(lambda: "number" in _text(dash_duo, f"#{_ids.FIELD_ERROR['m2']}"),
+                message="the m2 message")
+    assert _text(dash_duo, f"#{_ids.READOUT}") == readout
+    assert dash_duo.get_logs() == []
+
+
+def test_method_page_renders_its_equations(dash_duo):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    dash_duo.find_element(f"#nav-method").click()
+    dash_duo.wait_for_element(f"#{_ids.METHOD_TABLE}", timeout=TIMEOUT)
+    dash_duo.wait_for_element(f"#{_ids.METHOD_EQUATIONS} mjx-container", timeout=TIMEOUT)
+    count = len(dash_duo.find_elements("mjx-container"))
+    assert count > 10
+    assert "-1703" in _text(dash_duo, f"#{_ids.METHOD_TABLE}")
     assert dash_duo.get_logs() == []
