@@ -265,12 +265,23 @@ def _cut_index(simulation):
 
 
 # -- one full update ---------------------------------------------------------------------------
-def full_update(state: dict) -> dict:
+def drawn_keys(result) -> dict:
+    """What each plane figure was drawn from: equal keys, equal figures but the selected
+    point (so a click can send a ``dash.Patch`` instead of the figure)."""
+    key = _design_key(result.inputs)
+    return {"pd": repr(key),
+            "pi": repr((key, result.pd.selected)) if result.pi is not None else None}
+
+
+def full_update(state: dict, drawn: dict | None = None) -> dict:
     """Everything the design page's main callback returns for ``state``, by output name:
     ``errors`` ({field: message}; when not empty every other key is absent, so the page
     keeps its last good results), ``notes`` ({field: message} that do not stop the design,
-    e.g. a tau the simulation cannot delay exactly), ``query``, ``pd_figure``, ``pi_figure``, ``time_figure``,
-    ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``."""
+    e.g. a tau the simulation cannot delay exactly), ``query``, ``drawn`` (:func:`drawn_keys`), ``pd_figure``, ``pi_figure``, ``time_figure``,
+    ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``.
+
+    ``drawn``: the keys the browser's plane figures were drawn from (``None``: nothing
+    drawn yet); a plane whose key is unchanged gets a ``dash.Patch`` of its selected point."""
     from . import _figures, _panels
 
     result, errors = compute(state)
@@ -283,12 +294,21 @@ def full_update(state: dict) -> dict:
                                           else "there are no PI gains for these PD gains"))
     show_active = (result.stable and sim is not None and bool(sim.stable)
                    and sim.active is not None)
+    keys, drawn = drawn_keys(result), drawn or {}
+
+    def plane(name, view, title):
+        if view is None:
+            return _figures.empty_plane(result.pi_error)
+        if keys[name] is not None and keys[name] == drawn.get(name):
+            return _figures.selected_patch(view)
+        return _figures.plane_figure(view, title=title)
+
     return {
         "errors": {},
         "query": to_query(state),
-        "pd_figure": _figures.plane_figure(result.pd, title="Stage 1: PD plane"),
-        "pi_figure": (_figures.plane_figure(result.pi, title="Stage 2: PI plane")
-                      if result.pi is not None else _figures.empty_plane(result.pi_error)),
+        "drawn": keys,
+        "pd_figure": plane("pd", result.pd, "Stage 1: PD plane"),
+        "pi_figure": plane("pi", result.pi, "Stage 2: PI plane"),
         "notes": {result.simulation_error[0]: "simulation: " + result.simulation_error[1]}
                  if result.simulation_error else {},
         "time_figure": (_figures.time_figure(display_series(sim), show_active=show_active)

@@ -1,28 +1,33 @@
 """Figure builders: each takes results (the core's, or display-ready arrays from
 ``_compute``) and returns a ``go.Figure``. They compute nothing.
 
-Colours and line styles survive colour-blind viewing (Okabe-Ito palette, and passive vs.
-active differ by dash and width as well as by hue)."""
+The figures are written as plain specs and wrapped without Plotly's per-property
+validation (that alone cost ~80 ms per update); the tests validate every builder's output
+by rebuilding it with validation on. Arrays stay numpy, so Dash sends them as compact
+base64 typed arrays (uint8 for the stability maps, float32 for curves).
+
+Colours and line styles survive colour-blind viewing (Okabe-Ito palette); passive and
+active differ in lightness, width and (in the PSD) dash as well as in hue."""
 
 from __future__ import annotations
 
 import numpy as np
 import plotly.graph_objects as go
-from plotly.subplots import make_subplots
 
-from ._state import CENTER_RULES
+__all__ = ["PASSIVE", "ACTIVE", "plane_figure", "selected_trace", "selected_patch",
+           "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
+           "CENTRE_STYLE"]
 
-__all__ = ["PASSIVE", "ACTIVE", "plane_figure", "empty_plane", "time_figure", "psd_figure",
-           "empty_figure", "TIME_ROWS"]
-
-PASSIVE = dict(color="#5f5f5f", dash="dash", width=1.6)
-ACTIVE = dict(color="#0072b2", dash="solid", width=2.0)
+PASSIVE = dict(color="#9a9a9a", width=3.0)           # light grey, wide, drawn below
+PASSIVE_PSD = dict(color="#6e6e6e", width=2.2, dash="dash")
+ACTIVE = dict(color="#0a4f8f", width=1.4)            # dark blue, narrow, drawn on top
 ROAD = dict(color="#000000", width=1.2)
 STABLE_FILL = "#cde3f4"
 BOUNDARY = dict(color="#000000", width=2.5)
 BRANCHES = dict(color="#d55e00", width=1.5, dash="dot")
 CLOSING = dict(color="#000000", width=2.5, dash="dash")
 REAL_ROOT = dict(color="#7f7f7f", width=1, dash="dot")
+BAD = "#a00000"
 #: marker per centre rule: (symbol, colour, short label)
 CENTRE_STYLE = {
     "eq12": ("star", "#e69f00", "WGC eq. 12"),
@@ -32,6 +37,8 @@ CENTRE_STYLE = {
 }
 SOURCE_LABEL = {"wgc": "centre", "clicked": "clicked", "typed": "typed"}
 FONT = dict(size=15, family="system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif")
+_AXIS = dict(gridcolor="#e5e5e5", linecolor="#444444", showline=True, ticks="outside",
+             zeroline=False, automargin=True)
 #: (series key, axis title) of the time-response rows; the keys are _compute.display_series's
 TIME_ROWS = (
     ("road", "road h [mm]"),
@@ -41,24 +48,16 @@ TIME_ROWS = (
 )
 
 
-#: a small template of our own: plotly_white alone would add 7 kB to every figure
-_AXIS = dict(gridcolor="#e5e5e5", linecolor="#444444", showline=True, ticks="outside",
-             zerolinecolor="#bdbdbd", automargin=True)
-TEMPLATE = go.layout.Template(layout=dict(
-    paper_bgcolor="#ffffff", plot_bgcolor="#ffffff", xaxis=_AXIS, yaxis=_AXIS,
-    hoverlabel=dict(font=dict(size=14))))
+def _figure(data: list, layout: dict) -> go.Figure:
+    base = dict(font=FONT, paper_bgcolor="#ffffff", plot_bgcolor="#ffffff",
+                margin=dict(l=70, r=20, t=50, b=55), legend=dict(font=dict(size=13)),
+                hoverlabel=dict(font=dict(size=14)))
+    return go.Figure({"data": data, "layout": {**base, **layout}}, _validate=False)
 
 
 def _f32(values) -> np.ndarray:
     """Drawn coordinates as float32: half the payload, far below a pixel's resolution."""
     return np.asarray(values, dtype=np.float32)
-
-
-def _base_layout(fig: go.Figure, **kwargs) -> go.Figure:
-    defaults = dict(font=FONT, template=TEMPLATE, margin=dict(l=70, r=20, t=50, b=55),
-                    legend=dict(font=dict(size=13)))
-    fig.update_layout(**{**defaults, **kwargs})
-    return fig
 
 
 def _cell_range(values) -> list[float]:
@@ -67,87 +66,110 @@ def _cell_range(values) -> list[float]:
     return [float(values[0] - half), float(values[-1] + half)]
 
 
+def _label(rule: str) -> str:
+    return CENTRE_STYLE.get(rule, ("circle", "#000000", rule))[2]
+
+
+def selected_trace(view) -> dict:
+    """The trace of the selected point (the last trace of a plane figure)."""
+    x_name, y_name = view.stage.names
+    ok = bool(view.verdict.stable)
+    return dict(
+        type="scatter", x=[float(view.selected[0])], y=[float(view.selected[1])],
+        mode="markers", name=f"selected ({SOURCE_LABEL.get(view.source, view.source)})"
+                             + ("" if ok else ": NOT stable"),
+        marker=dict(symbol="x-thin", size=22, color="#000000",
+                    line=dict(color="#000000" if ok else BAD, width=3.5)),
+        hovertemplate=f"selected<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>")
+
+
+def _shown_centres(view) -> list[str]:
+    return [rule for rule, gains in view.stage.centers.items()
+            if gains is not None and rule in view.centre_verdicts]
+
+
+def selected_patch(view):
+    """A ``dash.Patch`` that moves the selected point of a plane figure already drawn for
+    the same stage (same traces): a few hundred bytes instead of the whole figure."""
+    from dash import Patch
+
+    patch = Patch()
+    patch["data"][_FIXED_TRACES + len(_shown_centres(view))] = selected_trace(view)
+    return patch
+
+
+#: traces of a plane figure before the centres: map, legend entry, branches, line, boundary
+_FIXED_TRACES = 5
+
+
 def plane_figure(view, *, title: str) -> go.Figure:
     """A gain plane: the exact stable set (heatmap of right-half-plane root counts, which
     also makes every point of the plane clickable), the boundary locus up to omega_max,
     the closing segment on the real-root line, the higher-frequency branches, the centres
-    (open symbols when not stabilising) and the selected point.
+    (open symbols when not stabilising) and the selected point (last trace).
 
     ``view`` is a ``_compute.StageView``."""
     stage, smap = view.stage, view.map
     x_name, y_name = stage.names
-    fig = go.Figure()
-    fig.add_trace(go.Heatmap(
-        x=np.asarray(smap.g1), y=np.asarray(smap.g2),
-        z=np.minimum(np.asarray(smap.rhp), 255).astype(np.uint8),
-        zmin=0, zmax=4, showscale=False, name="stability map",
-        colorscale=[[0.0, STABLE_FILL], [0.2, STABLE_FILL], [0.2, "#ffffff"], [1.0, "#d9d9d9"]],
-        hovertemplate=(f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}<br>"
-                       "roots in the right half-plane: %{z}<extra>click to select</extra>")))
-    # the heatmap has no legend entry of its own
-    fig.add_trace(go.Scatter(x=[None], y=[None], mode="markers", name="stable set",
-                             marker=dict(symbol="square", size=14, color=STABLE_FILL,
-                                         line=dict(color="#7f7f7f", width=1))))
+    hover_xy = f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}"
     branch_g1, branch_g2, branch_omega = smap.branches
-    fig.add_trace(go.Scatter(
-        x=_f32(branch_g1), y=_f32(branch_g2), customdata=_f32(branch_omega),
-        mode="lines", line=BRANCHES, name="other locus branches", connectgaps=False,
-        hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
-                       f"{y_name} = %{{y:.5g}}<extra>locus branch</extra>")))
     closing = np.asarray(stage.closing, dtype=float)
-    line_is_vertical = stage.names[0] == "kf"
-    if line_is_vertical:
-        fig.add_vline(x=stage.real_root_value, line=REAL_ROOT)
-    else:
-        fig.add_hline(y=stage.real_root_value, line=REAL_ROOT)
-    fig.add_trace(go.Scatter(
-        x=closing[:, 0], y=closing[:, 1], mode="lines", line=CLOSING,
-        name=f"real-root line {x_name if line_is_vertical else y_name} = {stage.real_root_value:.5g}",
-        hovertemplate=f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}<extra>real-root line</extra>"))
-    fig.add_trace(go.Scatter(
-        x=_f32(stage.g1), y=_f32(stage.g2), customdata=_f32(stage.omega),
-        mode="lines", line=BOUNDARY, name=f"boundary, ω ≤ {stage.omega_max:.4g}",
-        hovertemplate=(f"omega = %{{customdata:.4g}} rad/s<br>{x_name} = %{{x:.5g}}<br>"
-                       f"{y_name} = %{{y:.5g}}<extra>boundary</extra>")))
+    vertical = x_name == "kf"  # PD: kf = kf*; PI: ki = 0
+    data = [
+        dict(type="heatmap", x=np.asarray(smap.g1), y=np.asarray(smap.g2),
+             z=np.minimum(np.asarray(smap.rhp), 255).astype(np.uint8), zmin=0, zmax=4,
+             showscale=False, name="stability map",
+             colorscale=[[0.0, STABLE_FILL], [0.2, STABLE_FILL], [0.2, "#f4f4f4"],
+                         [1.0, "#d0d0d0"]],
+             hovertemplate=hover_xy + "<br>roots in the right half-plane: %{z}"
+                                      "<extra>click to select</extra>"),
+        # the heatmap has no legend entry of its own
+        dict(type="scatter", x=[None], y=[None], mode="markers", name="stable set (exact)",
+             marker=dict(symbol="square", size=14, color=STABLE_FILL,
+                         line=dict(color="#7f7f7f", width=1))),
+        dict(type="scatter", x=_f32(branch_g1), y=_f32(branch_g2), customdata=_f32(branch_omega),
+             mode="lines", line=BRANCHES, name="other locus branches", connectgaps=False,
+             hovertemplate="omega = %{customdata:.4g} rad/s<br>" + hover_xy
+                           + "<extra>locus branch</extra>"),
+        dict(type="scatter", x=closing[:, 0], y=closing[:, 1], mode="lines", line=CLOSING,
+             name=f"real-root line {x_name if vertical else y_name} = {stage.real_root_value:.5g}",
+             hovertemplate=hover_xy + "<extra>real-root line</extra>"),
+        dict(type="scatter", x=_f32(stage.g1), y=_f32(stage.g2), customdata=_f32(stage.omega),
+             mode="lines", line=BOUNDARY, name=f"boundary, ω ≤ {stage.omega_max:.4g}",
+             hovertemplate="omega = %{customdata:.4g} rad/s<br>" + hover_xy
+                           + "<extra>boundary</extra>"),
+    ]
+    assert len(data) == _FIXED_TRACES
     warnings = []
-    for rule, gains in stage.centers.items():
-        if gains is None or rule not in view.centre_verdicts:
-            continue
+    for rule in _shown_centres(view):
+        gains = stage.centers[rule]
         symbol, colour, label = CENTRE_STYLE.get(rule, ("circle", "#000000", rule))
         stable = bool(view.centre_verdicts[rule].stable)
         chosen = rule == stage.center
         name = label + (" (chosen)" if chosen else "") + ("" if stable else ": NOT stable")
         if chosen and not stable:
             warnings.append(f"The {label} centre is not stabilising")
-        fig.add_trace(go.Scatter(
-            x=[gains[0]], y=[gains[1]], mode="markers", name=name,
+        data.append(dict(
+            type="scatter", x=[float(gains[0])], y=[float(gains[1])], mode="markers", name=name,
             marker=dict(symbol=symbol if stable else symbol + "-open", color=colour,
                         size=20 if chosen else 14, line=dict(color="#000000", width=1.5)),
-            hovertemplate=(f"{name}<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}"
-                           "<extra></extra>")))
-    sx, sy = view.selected
-    selected_ok = bool(view.verdict.stable)
-    fig.add_trace(go.Scatter(
-        x=[sx], y=[sy], mode="markers",
-        name=f"selected ({SOURCE_LABEL.get(view.source, view.source)})"
-             + ("" if selected_ok else ": NOT stable"),
-        marker=dict(symbol="x-thin", size=22, color="#000000",
-                    line=dict(color="#000000" if selected_ok else "#a00000", width=3.5)),
-        hovertemplate=f"selected<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>"))
-    if warnings:
-        fig.add_annotation(text="; ".join(warnings) + ".", xref="paper", yref="paper", x=0.5,
-                           y=1.0, yanchor="bottom", showarrow=False,
-                           font=dict(size=14, color="#a00000"), bgcolor="#fff3f3")
+            hovertemplate=f"{name}<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>"))
+    data.append(selected_trace(view))
+    line = (dict(type="line", x0=stage.real_root_value, x1=stage.real_root_value, xref="x",
+                 y0=0, y1=1, yref="paper", line=REAL_ROOT, layer="above") if vertical else
+            dict(type="line", y0=stage.real_root_value, y1=stage.real_root_value, yref="y",
+                 x0=0, x1=1, xref="paper", line=REAL_ROOT, layer="above"))
+    annotations = [dict(text="; ".join(warnings) + ".", xref="paper", yref="paper", x=0.5, y=1.0,
+                        yanchor="bottom", showarrow=False, font=dict(size=14, color=BAD),
+                        bgcolor="#fff3f3")] if warnings else []
     x_range, y_range = _cell_range(smap.g1), _cell_range(smap.g2)
-    _base_layout(fig, title=dict(text=title, x=0.01, y=0.985, font=dict(size=16)),
-                 clickmode="event", hovermode="closest",
-                 uirevision=f"{stage.names}{x_range}{y_range}",
-                 legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=12),
-                             entrywidth=0.5, entrywidthmode="fraction"),
-                 margin=dict(l=75, r=15, t=40, b=10))
-    fig.update_xaxes(title_text=x_name, range=x_range, showgrid=False, zeroline=False)
-    fig.update_yaxes(title_text=y_name, range=y_range, showgrid=False, zeroline=False)
-    return fig
+    return _figure(data, dict(
+        title=dict(text=title, x=0.01, y=0.985, font=dict(size=16)),
+        clickmode="event", hovermode="closest", uirevision=f"{stage.names}{x_range}{y_range}",
+        legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=12)),
+        margin=dict(l=75, r=15, t=40, b=10), shapes=[line], annotations=annotations,
+        xaxis=dict(_AXIS, title=dict(text=x_name), range=x_range, showgrid=False),
+        yaxis=dict(_AXIS, title=dict(text=y_name), range=y_range, showgrid=False)))
 
 
 def empty_plane(message: str | None) -> go.Figure:
@@ -157,55 +179,63 @@ def empty_plane(message: str | None) -> go.Figure:
 
 
 def empty_figure(message: str) -> go.Figure:
-    fig = go.Figure()
-    fig.add_annotation(text=message, xref="paper", yref="paper", x=0.5, y=0.5, showarrow=False,
-                       font=dict(size=16, color="#a00000"))
-    fig.update_xaxes(visible=False)
-    fig.update_yaxes(visible=False)
-    return _base_layout(fig)
+    return _figure([], dict(
+        annotations=[dict(text=message, xref="paper", yref="paper", x=0.5, y=0.5,
+                          showarrow=False, font=dict(size=16, color=BAD))],
+        xaxis=dict(visible=False), yaxis=dict(visible=False)))
 
 
 def time_figure(display: dict, *, show_active: bool) -> go.Figure:
-    """Road input and the time responses, passive (grey, dashed) vs. active (blue, solid).
+    """Road input and the time responses, passive (light grey, wide) vs. active (dark
+    blue, narrow), in stacked rows sharing the time axis.
 
     ``display`` is ``_compute.display_series(...)``: evenly spaced samples (``t0``, ``dt``)
     in the units of :data:`TIME_ROWS`."""
-    fig = make_subplots(rows=len(TIME_ROWS), cols=1, shared_xaxes=True, vertical_spacing=0.04)
+    rows = len(TIME_ROWS)
+    gap = 0.04
+    height = (1 - gap * (rows - 1)) / rows
     spacing = dict(x0=display["t0"], dx=display["dt"])
     series = display["series"]
+    data, layout = [], {}
     for row, (key, axis_title) in enumerate(TIME_ROWS, start=1):
+        suffix = "" if row == 1 else str(row)
+        axes = dict(xaxis=f"x{suffix}", yaxis=f"y{suffix}")
         if key == "road":
-            fig.add_trace(go.Scatter(y=series["road"], mode="lines", line=ROAD, name="road",
-                                     **spacing), row=row, col=1)
+            data.append(dict(type="scatter", y=series["road"], mode="lines", line=ROAD,
+                             name="road", **spacing, **axes))
         else:
-            fig.add_trace(go.Scatter(y=series[f"passive.{key}"], mode="lines", line=PASSIVE,
-                                     name="passive", legendgroup="passive",
-                                     showlegend=row == 2, **spacing), row=row, col=1)
-            if show_active:
-                fig.add_trace(go.Scatter(y=series[f"active.{key}"], mode="lines", line=ACTIVE,
-                                         name="active (PI-PD)", legendgroup="active",
-                                         showlegend=row == 2, **spacing), row=row, col=1)
-        fig.update_yaxes(title_text=axis_title, row=row, col=1, title_font=dict(size=13))
-    fig.update_xaxes(title_text="time t [s]", row=len(TIME_ROWS), col=1)
-    if not show_active:
-        fig.add_annotation(text="active response not drawn: the selected gains are not stabilising",
-                           xref="paper", yref="paper", x=0.5, y=1.0, yanchor="bottom",
-                           showarrow=False, font=dict(size=14, color="#a00000"))
-    return _base_layout(fig, height=620, hovermode="x unified",
-                        legend=dict(orientation="h", y=1.06, x=0),
-                        margin=dict(l=80, r=20, t=40, b=50))
+            data.append(dict(type="scatter", y=series[f"passive.{key}"], mode="lines",
+                             line=PASSIVE, name="passive", legendgroup="passive",
+                             showlegend=row == 2, **spacing, **axes))
+            if show_active and f"active.{key}" in series:
+                data.append(dict(type="scatter", y=series[f"active.{key}"], mode="lines",
+                                 line=ACTIVE, name="active (PI-PD)", legendgroup="active",
+                                 showlegend=row == 2, **spacing, **axes))
+        top = 1 - (row - 1) * (height + gap)
+        layout[f"yaxis{suffix}"] = dict(_AXIS, domain=[max(0.0, round(top - height, 6)), min(1.0, round(top, 6))], anchor=f"x{suffix}",
+                                        title=dict(text=axis_title, font=dict(size=13)))
+        layout[f"xaxis{suffix}"] = dict(_AXIS, anchor=f"y{suffix}", showticklabels=row == rows,
+                                        **({"matches": f"x{rows}"} if row < rows else {}),
+                                        **({"title": dict(text="time t [s]")} if row == rows else {}))
+    annotations = [] if show_active else [dict(
+        text="active response not drawn: the selected gains are not stabilising", xref="paper",
+        yref="paper", x=0.5, y=1.0, yanchor="bottom", showarrow=False,
+        font=dict(size=14, color=BAD))]
+    return _figure(data, dict(layout, height=620, hovermode="x unified", annotations=annotations,
+                              legend=dict(orientation="h", y=1.06, x=0),
+                              margin=dict(l=80, r=20, t=40, b=50)))
 
 
 def psd_figure(curves: dict) -> go.Figure:
     """PSD of body acceleration on log axes; ``curves`` maps "passive"/"active" to
     ``(f_hz, pxx)`` (``_compute.psd_curves``)."""
-    fig = go.Figure()
-    styles = {"passive": (PASSIVE, "passive"), "active": (ACTIVE, "active (PI-PD)")}
-    for side, (f_hz, pxx) in curves.items():
-        line, name = styles[side]
-        fig.add_trace(go.Scatter(x=f_hz, y=pxx, mode="lines", line=line, name=name,
-                                 hovertemplate="f = %{x:.3g} Hz<br>PSD = %{y:.3g}<extra></extra>"))
-    fig.update_xaxes(type="log", title_text="frequency f [Hz]")
-    fig.update_yaxes(type="log", title_text="PSD of z1'' [(m/s²)²/Hz]", exponentformat="power")
-    return _base_layout(fig, title=dict(text="Body acceleration PSD", x=0.01), height=420,
-                        legend=dict(orientation="h", y=-0.25, x=0))
+    styles = {"passive": (PASSIVE_PSD, "passive"), "active": (ACTIVE, "active (PI-PD)")}
+    data = [dict(type="scatter", x=f_hz, y=pxx, mode="lines", line=styles[side][0],
+                 name=styles[side][1], hovertemplate="f = %{x:.3g} Hz<br>PSD = %{y:.3g}<extra></extra>")
+            for side, (f_hz, pxx) in curves.items()]
+    return _figure(data, dict(
+        title=dict(text="Body acceleration PSD", x=0.01), height=420,
+        legend=dict(orientation="h", y=-0.25, x=0),
+        xaxis=dict(_AXIS, type="log", title=dict(text="frequency f [Hz]")),
+        yaxis=dict(_AXIS, type="log", title=dict(text="PSD of z1'' [(m/s²)²/Hz]"),
+                   exponentformat="power")))

@@ -2,7 +2,7 @@
 
 __all__ = [
     "NAV", "NAV_DESIGN", "FIELD", "FIELD_ERROR", "FIELD_HINT", "CENTER", "ROAD", "PRESET", "GAIN", "GAIN_APPLY", "GAIN_ERROR",
-    "BACK_TO_WGC", "URL", "SELECTION", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
+    "BACK_TO_WGC", "URL", "SELECTION", "DRAWN", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
     "PSD_GRAPH", "RMS_TABLE", "READOUT", "BANNER", "DESIGN_ERROR", "DOWNLOAD_DESIGN",
     "DOWNLOAD_BOUNDARY", "DOWNLOAD_SIMULATION", "DOWNLOAD", "LAST_QUERY", "METHOD_TABLE",
     "METHOD_EQUATIONS",
@@ -39,6 +39,8 @@ SHOWN_GAINS = "shown-gains"
 #: the selected gains: {"pd": None | {kf, kd, source}, "pi": None | {kp, ki, source}}
 SELECTION = "selection"
 URL = "design-url"
+#: what the plane figures on screen were drawn from (``_compute.drawn_keys``)
+DRAWN = "drawn-planes"
 
 # -- design page: outputs ---------------------------------------------------------------------
 PD_GRAPH = "pd-plane"

@@ -105,6 +105,7 @@ def layout(**query):
         dcc.Location(id=_ids.URL, refresh=False),
         dcc.Store(id=_ids.SELECTION, data={"pd": state["pd"], "pi": state["pi"]}),
         dcc.Store(id=_ids.SHOWN_GAINS, data={}),
+        dcc.Store(id=_ids.DRAWN, data=None),
         dcc.Download(id=_ids.DOWNLOAD),
         html.Div(id=_ids.BANNER, className="banner", role="alert"),
         html.Div(id=_ids.DESIGN_ERROR, className="design-error", role="alert"),
@@ -227,26 +228,28 @@ _MESSAGE_FIELDS = STATE_FIELDS
         shown_gains=Output(_ids.SHOWN_GAINS, "data"),
         search=Output(_ids.URL, "search"),
         last_query=Output(_ids.LAST_QUERY, "data"),
+        drawn=Output(_ids.DRAWN, "data"),
     ),
     inputs=dict(fields={name: Input(_FIELD_ID[name], "value") for name in STATE_FIELDS},
                 selection=Input(_ids.SELECTION, "data")),
-    state=dict(search=State(_ids.URL, "search")),
+    state=dict(search=State(_ids.URL, "search"), drawn=State(_ids.DRAWN, "data")),
 )
-def refresh(fields, selection, search):
+def refresh(fields, selection, search, drawn=None):
     """Inputs and selection -> every output. Bad inputs: a message next to each bad field,
     and the last good results stay on screen."""
-    return outputs_for(_state_of(fields, selection), search)
+    return outputs_for(_state_of(fields, selection), search, drawn)
 
 
-def outputs_for(state: dict, search) -> dict:
-    """The outputs of :func:`refresh` for ``state`` (``search``: the URL's current query)."""
-    update = full_update(state)
+def outputs_for(state: dict, search, drawn=None) -> dict:
+    """The outputs of :func:`refresh` for ``state`` (``search``: the URL's current query;
+    ``drawn``: what the planes on screen were drawn from)."""
+    update = full_update(state, drawn)
     errors = update["errors"]
     messages = {name: errors.get(name, "") for name in _MESSAGE_FIELDS}
     if errors:
         keep = {key: no_update for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure",
                                            "rms_table", "readout", "banner", "search",
-                                           "last_query", "shown_gains")}
+                                           "last_query", "shown_gains", "drawn")}
         return dict(**keep, errors=messages, design_error=errors.get("design", ""),
                     hints={name: no_update for name in _ids.FIELD_HINT},
                     gains={name: no_update for name in GAIN_NAMES})
@@ -259,6 +262,7 @@ def outputs_for(state: dict, search) -> dict:
         errors=messages, design_error=update["notes"].get("design", ""), hints=update["hints"],
         gains=update["shown_gains"], shown_gains=update["shown_gains"],
         search=no_update if same_url else update["query"], last_query=update["query"],
+        drawn=update["drawn"],
     )
 
 

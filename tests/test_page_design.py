@@ -295,3 +295,38 @@ def test_http_dispatch_bad_input_is_a_message_not_a_500(name, raw, caplog):
     assert body[_ids.FIELD_ERROR[name]]["children"]
     assert _ids.PD_GRAPH not in body  # the last good figure stays
     assert "Traceback" not in caplog.text
+
+
+# -- figures -----------------------------------------------------------------------------------
+@pytest.mark.parametrize("selection, tau", [(None, "0.1"), (None, "0.2"),
+                                            ({"pd": {"kf": 5767.0, "kd": -3000.0,
+                                                     "source": "clicked"}, "pi": None}, "0.1"),
+                                            ({"pd": {"kf": -24000.0, "kd": 3100.0,
+                                                     "source": "clicked"}, "pi": None}, "0.1")])
+def test_figures_are_valid_plotly(selection, tau):
+    # the builders skip Plotly's validation for speed: validate here instead
+    import plotly.graph_objects as go
+
+    out = _refresh(selection, tau=tau)
+    for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure"):
+        go.Figure(out[key].to_plotly_json())
+
+
+def test_click_sends_a_patch_for_an_unchanged_plane():
+    first = _refresh()
+    # a click on the PI plane: the PD plane and the PI region stay, only the point moves
+    selection = {"pd": None, "pi": {"kp": -3000.0, "ki": -15000.0, "source": "clicked"}}
+    out = design.refresh(_fields(), selection, first["last_query"], first["drawn"])
+    from dash import Patch
+    assert isinstance(out["pd_figure"], Patch) and isinstance(out["pi_figure"], Patch)
+    patch = out["pi_figure"].to_plotly_json()["operations"][0]
+    assert patch["operation"] == "Assign" and patch["params"]["value"]["x"] == [-3000.0]
+    # the patched trace is the selected point of the full figure
+    full = _refresh(selection)["pi_figure"]
+    index = patch["location"][1]
+    assert full.data[index].name.startswith("selected") and index == len(full.data) - 1
+    # a click on the PD plane redraws the PI plane in full
+    selection = {"pd": {"kf": 2000.0, "kd": -800.0, "source": "clicked"}, "pi": None}
+    out = design.refresh(_fields(), selection, first["last_query"], first["drawn"])
+    assert isinstance(out["pd_figure"], Patch) and not isinstance(out["pi_figure"], Patch)
+    assert len(to_json(out)) < len(to_json(first)) - 100_000
