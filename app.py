@@ -25,7 +25,7 @@ def healthz():
 def _nav():
     links = []
     for page in dash.page_registry.values():
-        link_id = _ids.NAV_DESIGN if page["path"] == "/" else f"nav-{page['name'].lower()}"
+        link_id = _ids.NAV_LINK.get(page["path"], f"nav-{page['module'].split('.')[-1]}")
         links.append(dcc.Link(page["name"], href=page["relative_path"], id=link_id,
                               className="nav-link"))
     return html.Nav([html.Span("WGC dashboard", className="brand"),

@@ -76,11 +76,12 @@ def selected_trace(view) -> dict:
     ok = bool(view.verdict.stable)
     return dict(
         type="scatter", x=[float(view.selected[0])], y=[float(view.selected[1])],
-        mode="markers", name=f"selected ({SOURCE_LABEL.get(view.source, view.source)})"
-                             + ("" if ok else ": NOT stable"),
+        mode="markers", name="selected" + ("" if ok else ": unstable"),
         marker=dict(symbol="x-thin", size=22, color="#000000",
                     line=dict(color="#000000" if ok else BAD, width=3.5)),
-        hovertemplate=f"selected<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>")
+        hovertemplate=(f"selected ({SOURCE_LABEL.get(view.source, view.source)}"
+                       f"{'' if ok else ', not stabilising'})<br>{x_name} = %{{x:.6g}}<br>"
+                       f"{y_name} = %{{y:.6g}}<extra></extra>"))
 
 
 def _shown_centres(view) -> list[str]:
@@ -146,7 +147,7 @@ def plane_figure(view, *, title: str) -> go.Figure:
         symbol, colour, label = CENTRE_STYLE.get(rule, ("circle", "#000000", rule))
         stable = bool(view.centre_verdicts[rule].stable)
         chosen = rule == stage.center
-        name = label + (" (chosen)" if chosen else "") + ("" if stable else ": NOT stable")
+        name = label + ("" if stable else ": unstable")  # the chosen one is drawn larger
         if chosen and not stable:
             warnings.append(f"The {label} centre is not stabilising")
         data.append(dict(
@@ -166,7 +167,8 @@ def plane_figure(view, *, title: str) -> go.Figure:
     return _figure(data, dict(
         title=dict(text=title, x=0.01, y=0.985, font=dict(size=16)),
         clickmode="event", hovermode="closest", uirevision=f"{stage.names}{x_range}{y_range}",
-        legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=12)),
+        legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=11.5),
+                    entrywidth=0.5, entrywidthmode="fraction"),
         margin=dict(l=75, r=15, t=40, b=10), shapes=[line], annotations=annotations,
         xaxis=dict(_AXIS, title=dict(text=x_name), range=x_range, showgrid=False),
         yaxis=dict(_AXIS, title=dict(text=y_name), range=y_range, showgrid=False)))

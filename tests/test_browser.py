@@ -190,7 +190,7 @@ def test_bad_input_shows_message_and_keeps_results(dash_duo):
 def test_method_page_renders_its_equations(dash_duo):
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
-    dash_duo.find_element(f"#nav-method").click()
+    dash_duo.find_element(f"#{_ids.NAV_METHOD}").click()
     dash_duo.wait_for_element(f"#{_ids.METHOD_TABLE}", timeout=TIMEOUT)
     dash_duo.wait_for_element(f"#{_ids.METHOD_EQUATIONS} mjx-container", timeout=TIMEOUT)
     count = len(dash_duo.find_elements("mjx-container"))
