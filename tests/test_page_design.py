@@ -329,4 +329,5 @@ def test_click_sends_a_patch_for_an_unchanged_plane():
     selection = {"pd": {"kf": 2000.0, "kd": -800.0, "source": "clicked"}, "pi": None}
     out = design.refresh(_fields(), selection, first["last_query"], first["drawn"])
     assert isinstance(out["pd_figure"], Patch) and not isinstance(out["pi_figure"], Patch)
-    assert len(to_json(out)) < len(to_json(first)) - 100_000
+    pd_size = len(to_json(first["pd_figure"]))
+    assert len(to_json(out)) < len(to_json(first)) - pd_size + 2_000
