@@ -102,6 +102,10 @@ def run_sweep(set_progress, model, tau_min, tau_max, steps, design_tau, center, 
     return status, interval, sweep_figure(result)
 
 
+def _job(set_progress, _clicks, *state):
+    return run_sweep(set_progress, *state)
+
+
 dash.callback(
     Output(IDS["status"], "children"),
     Output(IDS["interval"], "children"),
@@ -117,9 +121,10 @@ dash.callback(
     State(IDS["speed"], "value"),
     background=True,
     manager=MANAGER,
+    interval=250,
     running=[(Output(IDS["run"], "disabled"), True, False),
              (Output(IDS["cancel"], "disabled"), False, True)],
     cancel=[Input(IDS["cancel"], "n_clicks")],
     progress=[Output(IDS["progress"], "value"), Output(IDS["progress"], "max")],
     prevent_initial_call=True,
-)(run_sweep)
+)(_job)

@@ -113,8 +113,11 @@ def test_interval_down_to_zero_and_not_stabilising():
     assert not analyze(closed_loop(CAR, high * (1 + 1e-6), *PAPER)).stable
     with pytest.raises(ParameterError, match=r"tau: the gains are not stabilising at tau = 0.05"):
         delay_interval(CAR, *PAPER, tau=0.05)
-    with pytest.raises(ParameterError, match="s = 0 for every tau"):
-        delay_interval(CAR, -1703, -1421, 5205, 0.0, tau=0.1)
+    # ki = 0 is a PD + P loop (the integrator's s divides out): the same interval as the
+    # PD loop with kf + kp
+    low, high = delay_interval(CAR, -1703, -1421, 5205, 0.0, tau=0.1)
+    assert low < 0.1 < high
+    assert (low, high) == pytest.approx(delay_interval(CAR, 3502, -1421, 0.0, 0.0, tau=0.1))
 
 
 def test_progress_and_cancel():
