@@ -166,7 +166,9 @@ def plane_figure(view, *, title: str) -> go.Figure:
     x_range, y_range = _cell_range(smap.g1), _cell_range(smap.g2)
     return _figure(data, dict(
         title=dict(text=title, x=0.01, y=0.985, font=dict(size=16)),
-        clickmode="event", hovermode="closest", uirevision=f"{stage.names}{x_range}{y_range}",
+        # a click picks the nearest point within hoverdistance: keep it small, so a click
+        # near a curve selects the gains under the pointer, not the curve's nearest sample
+        clickmode="event", hovermode="closest", hoverdistance=6, uirevision=f"{stage.names}{x_range}{y_range}",
         legend=dict(orientation="h", y=-0.14, x=0, yanchor="top", font=dict(size=11.5),
                     entrywidth=0.5, entrywidthmode="fraction"),
         margin=dict(l=75, r=15, t=40, b=10), shapes=[line], annotations=annotations,

@@ -114,9 +114,11 @@ def layout(**query):
             html.Div([
                 html.Div([_graph(_ids.PD_GRAPH, 600), _graph(_ids.PI_GRAPH, 600)],
                          className="planes"),
-                html.P("Click anywhere on a plane to select gains there; the shaded set is "
-                       "where the loop is stable (right-half-plane roots counted exactly, "
-                       "with the delay).", className="note"),
+                html.P("Click anywhere on a plane to select gains there. The shaded set is "
+                       "where the loop is stable (right-half-plane roots counted exactly, with "
+                       "the delay); a cell the boundary crosses takes its neighbour's shade, "
+                       "and the readout's verdict is exact at the selected point.",
+                       className="note"),
                 _gains_panel(),
                 html.H2("Road response: passive vs. active"),
                 _graph(_ids.TIME_GRAPH, 620),

@@ -60,21 +60,36 @@ def _click_plane(dash_duo, graph_id, view, x, y):
         .click().perform()
 
 
-def _cell(view, *, stable, far_from):
-    """A cell centre of the map that is (un)stable, as far as possible from ``far_from``
-    (in window-relative distance), so the click lands on the heatmap itself."""
-    g1, g2 = np.meshgrid(view.map.g1, view.map.g2)
-    mask = np.asarray(view.map.stable) == stable
-    span1, span2 = np.ptp(view.map.g1), np.ptp(view.map.g2)
-    distance = np.full(g1.shape, np.inf)
-    for p1, p2 in far_from:
-        distance = np.minimum(distance, np.hypot((g1 - p1) / span1, (g2 - p2) / span2))
-    # stay off the plot's edges (the legend and the axes)
-    inner = (np.abs(g1 - g1.mean()) < 0.42 * span1) & (np.abs(g2 - g2.mean()) < 0.42 * span2)
-    score = np.where(mask & inner, distance, -1.0)
-    i, j = np.unravel_index(np.argmax(score), score.shape)
-    assert score[i, j] > 0, "no such cell"
-    return float(g1[i, j]), float(g2[i, j])
+def _selected_on_screen(dash_duo, graph_id):
+    """(x, y) of the selected point as Plotly drew it (the plane's last trace)."""
+    return dash_duo.driver.execute_script(
+        f"const gd = document.querySelector('#{graph_id} .js-plotly-plot');"
+        "const t = gd.data[gd.data.length - 1]; return [t.name, t.x[0], t.y[0]];")
+
+
+def _cell(view, *, stable, avoid=()):
+    """The centre of the map cell deepest inside the (un)stable set, at least 12 cells
+    (~20 px) from every point of ``avoid`` (a marker would take the click) and off the
+    plot's edges."""
+    from scipy import ndimage
+
+    smap = view.map
+    kind = (np.asarray(smap.stable) == stable) & ~np.asarray(smap.boundary_cells)
+    depth = ndimage.distance_transform_edt(np.pad(kind, 1))[1:-1, 1:-1]
+    rows, cols = np.indices(kind.shape)
+    cell1, cell2 = smap.g1[1] - smap.g1[0], smap.g2[1] - smap.g2[0]
+    for p1, p2 in avoid:
+        near = np.hypot((smap.g1[cols] - p1) / cell1, (smap.g2[rows] - p2) / cell2) < 12
+        depth[near] = 0
+    edge = 6
+    depth[:edge], depth[-edge:], depth[:, :edge], depth[:, -edge:] = 0, 0, 0, 0
+    i, j = np.unravel_index(np.argmax(depth), depth.shape)
+    assert depth[i, j] >= 2, "no such cell"
+    return float(smap.g1[j]), float(smap.g2[i])
+
+
+#: a click lands within a few pixels; a cell is ~2 px wide at 1280 px
+CLICK_CELLS = 4
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +126,7 @@ def test_click_on_pd_plane_selects_redraws_pi_and_changes_rms(dash_duo, default_
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
     pd = default_result.pd
-    target = _cell(pd, stable=True, far_from=list(pd.stage.centers.values()))
+    target = _cell(pd, stable=True, avoid=list(pd.stage.centers.values()))
     rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
     kf_before = _text(dash_duo, "#readout-kf")
     pi_path = dash_duo.find_element(f"#{_ids.PI_GRAPH} .scatterlayer").get_attribute("innerHTML")
@@ -125,8 +140,10 @@ def test_click_on_pd_plane_selects_redraws_pi_and_changes_rms(dash_duo, default_
     assert kf_after != kf_before
     # the selected point is the clicked cell (to the cell size)
     cell = np.diff(pd.map.g1[:2])[0]
-    assert abs(float(kf_after) - target[0]) <= cell
+    assert abs(float(kf_after) - target[0]) <= CLICK_CELLS * cell
     assert "clicked on the plane" in _text(dash_duo, f"#{_ids.READOUT}")
+    name, x, y = _selected_on_screen(dash_duo, _ids.PD_GRAPH)  # moved by a dash.Patch
+    assert name == "selected" and abs(x - float(kf_after)) <= 1e-5 * abs(x)
     _wait_until(lambda: dash_duo.find_element(f"#{_ids.PI_GRAPH} .scatterlayer")
                 .get_attribute("innerHTML") != pi_path, message="a redrawn PI plane")
     assert _text(dash_duo, f"#{_ids.BANNER}") == ""
@@ -135,13 +152,40 @@ def test_click_on_pd_plane_selects_redraws_pi_and_changes_rms(dash_duo, default_
     assert dash_duo.get_logs() == []
 
 
+def test_click_on_pi_plane_selects_kp_ki(dash_duo, default_result):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    pi = default_result.pi
+    target = _cell(pi, stable=True, avoid=list(pi.stage.centers.values()))
+    kf_before = _text(dash_duo, "#readout-kf")
+    rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
+    _click_plane(dash_duo, _ids.PI_GRAPH, pi, *target)
+    _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != rms_before,
+                message="a new RMS table")
+    cell = np.diff(pi.map.g1[:2])[0]
+    assert abs(float(_text(dash_duo, "#readout-kp")) - target[0]) <= CLICK_CELLS * cell
+    assert _text(dash_duo, "#readout-kf") == kf_before  # the PD gains stay
+    name, x, _ = _selected_on_screen(dash_duo, _ids.PI_GRAPH)
+    assert name == "selected" and abs(x - float(_text(dash_duo, "#readout-kp"))) <= 1e-3 * abs(x)
+    assert dash_duo.get_logs() == []
+
+
+def test_typed_gains_are_used_exactly(dash_duo):
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    _type(dash_duo, _ids.GAIN["kd"], "-1000")
+    _wait_until(lambda: _text(dash_duo, "#readout-kd") == "-1000", message="the typed kd")
+    assert "typed" in _text(dash_duo, f"#{_ids.READOUT}")
+    state = from_query(urlparse(dash_duo.driver.current_url).query)
+    assert state["pd"]["kd"] == -1000.0 and state["pd"]["source"] == "typed"
+    assert dash_duo.get_logs() == []
+
+
 def test_click_in_unstable_area_shows_banner_and_back_to_wgc(dash_duo, default_result):
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
     pd = default_result.pd
-    stable = np.argwhere(np.asarray(pd.map.stable))
-    stable_points = [(pd.map.g1[j], pd.map.g2[i]) for i, j in stable[:: max(1, len(stable) // 50)]]
-    target = _cell(pd, stable=False, far_from=stable_points)
+    target = _cell(pd, stable=False)
     _click_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
     banner = _wait_until(lambda: _text(dash_duo, f"#{_ids.BANNER}"), message="the banner")
     assert "Unstable" in banner
@@ -190,10 +234,17 @@ def test_bad_input_shows_message_and_keeps_results(dash_duo):
 def test_method_page_renders_its_equations(dash_duo):
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
+    _type(dash_duo, _ids.FIELD["tau"], "0.12")
+    _wait_until(lambda: "tau=0.12" in dash_duo.find_element(f"#{_ids.NAV_DESIGN}")
+                .get_attribute("href"), message="the design link to carry the view")
     dash_duo.find_element(f"#{_ids.NAV_METHOD}").click()
     dash_duo.wait_for_element(f"#{_ids.METHOD_TABLE}", timeout=TIMEOUT)
     dash_duo.wait_for_element(f"#{_ids.METHOD_EQUATIONS} mjx-container", timeout=TIMEOUT)
     count = len(dash_duo.find_elements("mjx-container"))
     assert count > 10
     assert "-1703" in _text(dash_duo, f"#{_ids.METHOD_TABLE}")
+    # back to the design page through the menu: the same view
+    dash_duo.find_element(f"#{_ids.NAV_DESIGN}").click()
+    _wait_for_design(dash_duo)
+    assert dash_duo.find_element(f"#{_ids.FIELD['tau']}").get_attribute("value") == "0.12"
     assert dash_duo.get_logs() == []
