@@ -21,9 +21,11 @@ import numpy as np
 import wgc
 import wgc.design
 import wgc.loop
+import wgc.road
+import wgc.simulate
 import wgc.stability
 
-from ._state import STAGE_GAINS, Inputs, parse
+from ._state import DEFAULT_STATE, STAGE_GAINS, Inputs, parse, to_query
 
 __all__ = [
     "StageView", "Result", "compute", "full_update", "DISPLAY_POINTS", "PSD_MAX_HZ",
@@ -76,16 +78,12 @@ def _loop_verdict(car, tau: float, kf: float, kd: float, kp: float, ki: float):
 
 @functools.lru_cache(maxsize=8)
 def _road(road_class: str, speed_mps: float):
-    import wgc.road
-
     return wgc.road.road_profile(road_class=road_class, speed_mps=speed_mps)
 
 
 @functools.lru_cache(maxsize=16)
 def _simulation(car, tau: float, gains: tuple[float, float, float, float], road_class: str,
                 speed_mps: float):
-    import wgc.simulate
-
     return wgc.simulate.simulate(car, wgc.simulate.Gains(*gains), tau=tau,
                                  road=_road(road_class, speed_mps))
 
@@ -138,6 +136,13 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     """``(Result, {})``, or ``(None, {field: message})`` when the inputs break a rule
     (field ``"design"`` for a rule that belongs to no single field). Catches exactly the
     core's ValueErrors."""
+    try:
+        return _compute(state)
+    except ValueError as exc:  # e.g. gains so large that the root finder overflows
+        return None, {_field_of(exc): _message(exc)}
+
+
+def _compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     inputs, errors = parse(state)
     if errors:
         return None, errors
@@ -181,8 +186,6 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
         loop = pi_view.verdict if pi_view is not None else _loop_verdict(car, tau, *gains)
         try:
             simulation = _simulation(car, tau, gains, inputs.road, inputs.speed_mps)
-        except ImportError:  # the simulation lands in the core later than the design
-            simulation_error = "the simulation is not available in this build"
         except ValueError as exc:
             if _field_of(exc) in ("speed", "road"):
                 return None, {_field_of(exc): _message(exc)}
@@ -195,13 +198,10 @@ def compute(state: dict) -> tuple[Result | None, dict[str, str]]:
 
 
 #: the core's parameter names -> the page's fields
-_FIELD_OF = {"speed_mps": "speed", "road_class": "road", "step": "pd_step",
-             "omega_max": "pd_omega_max"}
+_FIELD_OF = {"speed_mps": "speed", "road_class": "road"}
 
 
 def _field_of(exc: ValueError) -> str:
-    from ._state import DEFAULT_STATE
-
     name = getattr(exc, "parameter", None) or "design"
     name = _FIELD_OF.get(name, name)
     return name if name in DEFAULT_STATE else "design"
@@ -287,8 +287,6 @@ def full_update(state: dict, drawn: dict | None = None) -> dict:
     result, errors = compute(state)
     if errors:
         return {"errors": errors}
-    from ._state import to_query
-
     sim = result.simulation
     no_simulation = ("No simulation: " + (result.simulation_error[1] if result.simulation_error
                                           else "there are no PI gains for these PD gains"))
@@ -359,10 +357,6 @@ def method_numbers() -> dict:
         "region_kd": (float(np.min(auto.pd.g2)), float(np.max(auto.pd.g2))),
         "improvement_pct": None,
     }
-    try:
-        sim = _simulation(car, 0.1, (*map(float, auto.pd.gains), *map(float, auto.pi.gains)),
-                          "C", 30.0)
-        numbers["improvement_pct"] = dict(sim.improvement_pct)
-    except ImportError:
-        pass
+    sim = _simulation(car, 0.1, (*map(float, auto.pd.gains), *map(float, auto.pi.gains)), "C", 30.0)
+    numbers["improvement_pct"] = dict(sim.improvement_pct)
     return numbers

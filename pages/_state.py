@@ -25,7 +25,7 @@ from wgc.loop import check_tau
 
 __all__ = [
     "Field", "NUMERIC_FIELDS", "CENTER_RULES", "ROAD_CLASSES", "STAGE_GAINS", "SOURCES",
-    "DEFAULT_STATE", "Inputs", "to_query", "from_query", "parse", "set_gains", "clicked_gains",
+    "DEFAULT_STATE", "MAX_GAIN", "Inputs", "check_gain", "to_query", "from_query", "parse", "set_gains", "clicked_gains",
     "format_gain",
 ]
 
@@ -66,6 +66,9 @@ ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 STAGE_GAINS = {"pd": ("kf", "kd"), "pi": ("kp", "ki")}
 #: where selected gains can come from besides the centre
 SOURCES = ("clicked", "typed")
+#: largest |gain| the page accepts (the designs here are O(1e4); beyond this the
+#: characteristic equation's coefficients leave the floating-point range)
+MAX_GAIN = 1e12
 
 DEFAULT_STATE = {
     **{f.name: f.default for f in NUMERIC_FIELDS},
@@ -127,7 +130,7 @@ def from_query(query) -> dict:
         source = pairs.get(f"{stage}_source", "wgc")
         if source in SOURCES:
             try:
-                values = [_finite(pairs[g1]), _finite(pairs[g2])]
+                values = [check_gain(g1, pairs[g1]), check_gain(g2, pairs[g2])]
             except (KeyError, ValueError):
                 continue
             state[stage] = {g1: values[0], g2: values[1], "source": source}
@@ -139,6 +142,17 @@ def _finite(text) -> float:
     value = float(text)
     if not math.isfinite(value):
         raise ValueError(f"must be finite, got {text!r}")
+    return value
+
+
+def check_gain(name: str, text) -> float:
+    """A typed or linked gain as a float; ValueError naming the rule otherwise."""
+    try:
+        value = _finite(str(text).strip())
+    except ValueError:
+        raise ParameterError(name, f"must be a finite number, got {str(text).strip()!r}") from None
+    if not abs(value) <= MAX_GAIN:
+        raise ParameterError(name, f"must be between {-MAX_GAIN:g} and {MAX_GAIN:g}, got {value:g}")
     return value
 
 
@@ -221,7 +235,7 @@ def clicked_gains(click_data) -> tuple[float, float] | None:
     plane, so a click anywhere reports its cell), or None when it holds no point."""
     try:
         point = click_data["points"][0]
-        return _finite(point["x"]), _finite(point["y"])
+        return float(_finite(point["x"])), float(_finite(point["y"]))
     except (KeyError, IndexError, TypeError, ValueError):
         return None
 

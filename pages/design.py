@@ -14,7 +14,7 @@ from dash import Input, Output, State, ctx, dcc, html, no_update
 from . import _exports, _ids
 from ._compute import compute, full_update
 from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
-                     clicked_gains, from_query, set_gains, to_query)
+                     check_gain, clicked_gains, from_query, set_gains)
 
 dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
 
@@ -163,11 +163,9 @@ def _typed_state(current: dict, typed: dict, shown: dict) -> tuple[dict, str]:
             continue
         for name in names:
             try:
-                values[name] = float(text(typed, name))
-                if not abs(values[name]) < float("inf"):
-                    raise ValueError
-            except ValueError:
-                bad.append(f"{name} must be a finite number, got {text(typed, name)!r}")
+                values[name] = check_gain(name, text(typed, name))
+            except ValueError as exc:
+                bad.append(str(exc))
     if bad:
         return current, "; ".join(bad)
     new = dict(current)

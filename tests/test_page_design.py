@@ -61,6 +61,7 @@ def test_url_defaults_and_junk():
     assert from_query("?kf=100&pd_source=clicked")["pd"] is None
     assert from_query("?kf=1&kd=nan&pd_source=typed")["pd"] is None
     assert from_query("?kf=1&kd=2&pd_source=guessed")["pd"] is None
+    assert from_query("?kp=1e300&ki=2&pi_source=typed")["pi"] is None
 
 
 def test_layout_restores_state_from_query():
@@ -224,7 +225,10 @@ def test_typed_gains():
     # a bad gain: a message, the state unchanged
     new, error = design.next_state(_ids.GAIN_APPLY, DEFAULT_STATE,
                                    typed={**shown, "ki": "lots"}, shown=shown)
-    assert new == DEFAULT_STATE and "ki must be a finite number" in error
+    assert new == DEFAULT_STATE and "ki: must be a finite number" in error
+    new, error = design.next_state(_ids.GAIN_APPLY, DEFAULT_STATE,
+                                   typed={**shown, "kf": "1e300"}, shown=shown)
+    assert new == DEFAULT_STATE and "kf: must be between" in error
 
 
 def _run_in_context(trigger_prop_id, func, *args):
