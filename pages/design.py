@@ -131,10 +131,16 @@ def layout(**query):
 
 
 # -- event -> new state (pure, tested directly) -----------------------------------------------
-def next_state(trigger, current: dict, *, search=None, pd_click=None, pi_click=None,
-               typed=None, shown=None) -> tuple[dict, str]:
-    """The state after ``trigger`` (a component id) and a message for the gain inputs."""
+def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click=None,
+               pi_click=None, typed=None, shown=None) -> tuple[dict, str]:
+    """The state after ``trigger`` (a component id) and a message for the gain inputs.
+
+    A URL that equals ``last_query`` (what :func:`refresh` last wrote) is the echo of our
+    own write, not a navigation: it changes nothing, so an edit made while that write was
+    in flight is not undone. Back/forward give a different URL, which is restored."""
     if trigger == _ids.URL:
+        if last_query is not None and from_query(search or "") == from_query(last_query):
+            return current, ""
         return from_query(search or ""), ""
     if trigger == _ids.PRESET:
         return dict(DEFAULT_STATE), ""
@@ -195,16 +201,18 @@ def _state_of(fields: dict, selection: dict) -> dict:
     state=dict(fields={name: State(_FIELD_ID[name], "value") for name in STATE_FIELDS},
                selection=State(_ids.SELECTION, "data"),
                typed={name: State(_ids.GAIN[name], "value") for name in GAIN_NAMES},
-               shown=State(_ids.SHOWN_GAINS, "data")),
+               shown=State(_ids.SHOWN_GAINS, "data"),
+               last_query=State(_ids.LAST_QUERY, "data")),
     prevent_initial_call=True,
 )
 def sync_inputs(search, preset, pd_click, pi_click, apply, submits, back, fields, selection,
-                typed, shown):
+                typed, shown, last_query=None):
     """Event -> input values and gain selection; nothing when the state does not change
     (which ends the loop URL -> inputs -> URL)."""
     current = _state_of(fields, selection)
-    new, gain_error = next_state(ctx.triggered_id, current, search=search, pd_click=pd_click,
-                                 pi_click=pi_click, typed=typed, shown=shown)
+    new, gain_error = next_state(ctx.triggered_id, current, search=search,
+                                 last_query=last_query, pd_click=pd_click, pi_click=pi_click,
+                                 typed=typed, shown=shown)
     if new == current:
         return dict(fields={name: no_update for name in STATE_FIELDS}, selection=no_update,
                     gain_error=gain_error)

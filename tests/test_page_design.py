@@ -207,6 +207,15 @@ def test_next_state_events():
     assert new == DEFAULT_STATE
     new, _ = design.next_state(_ids.URL, current, search="?tau=0.2")
     assert new["tau"] == "0.2" and new["pi"] is None
+    # the echo of our own URL write changes nothing (an edit made meanwhile survives)
+    edited = {**DEFAULT_STATE, "m1": "300"}
+    new, _ = design.next_state(_ids.URL, edited, search=to_query(DEFAULT_STATE),
+                               last_query=to_query(DEFAULT_STATE))
+    assert new == edited
+    # back/forward: a URL other than our last write is restored
+    new, _ = design.next_state(_ids.URL, edited, search="?tau=0.3",
+                               last_query=to_query(edited))
+    assert new["tau"] == "0.3" and new["m1"] == DEFAULT_STATE["m1"]
     new, _ = design.next_state(_ids.PD_GRAPH, current, pd_click={"points": []})
     assert new == current
 
