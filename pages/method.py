@@ -115,6 +115,15 @@ $k_{p,wgc} = \frac{1}{m}\sum k_{p,j}$, $k_{i,wgc} = \frac{1}{2m}\sum k_{i,j}$.
 """
 
 
+def _display_math(markdown: str) -> str:
+    """Every ``$$ ... $$`` on lines of its own, with blank lines around it: remark-math
+    only renders such blocks as display equations."""
+    import re
+
+    return re.sub(r"\$\$(.+?)\$\$", lambda m: "\n\n$$\n" + m.group(1).strip() + "\n$$\n\n",
+                  markdown, flags=re.S)
+
+
 def _stability_text(n) -> str:
     slow_pd = n["slow"].pd
     kd_text = (f"between about {_g(n['stable_kd'][0], 4)} and {_g(n['stable_kd'][1], 4)}"
@@ -214,12 +223,12 @@ def layout(**_query):
                "active suspension in two stages, each from the region of stabilising gains in a "
                "plane. This page follows it step by step and says where its printed numbers and "
                "this app's differ, and why."),
-        dcc.Markdown(EQUATIONS, mathjax=True, id=_ids.METHOD_EQUATIONS),
+        dcc.Markdown(_display_math(EQUATIONS), mathjax=True, id=_ids.METHOD_EQUATIONS),
         html.Img(src=dash.get_asset_url("pi-pd-loop.svg"), className="block-diagram",
                  alt="Block diagram: r minus y into C_PI, minus C_PD times y gives u, delayed by "
                      "tau into the plant Gp, whose output is the suspension deflection y."),
-        dcc.Markdown(STAGE1 + "\n" + numbers1, mathjax=True),
-        dcc.Markdown(STAGE2 + "\n" + numbers2, mathjax=True),
+        dcc.Markdown(_display_math(STAGE1) + "\n\n" + numbers1, mathjax=True),
+        dcc.Markdown(_display_math(STAGE2) + "\n\n" + numbers2, mathjax=True),
         dcc.Markdown(_stability_text(n), mathjax=True),
         html.H2("6. The paper's numbers and this app's"),
         _table(n),
