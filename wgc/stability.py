@@ -221,15 +221,7 @@ def rightmost_roots(qp: QuasiPolynomial, count: int = 6, *, collocation: int | N
     seeds = seeds[np.isfinite(seeds) & (np.abs(seeds) <= 1.5 * radius + 10)]
     seeds = seeds[seeds.imag >= -1e-9 * (1 + np.abs(seeds))]
     seeds = seeds[np.argsort(-seeds.real)][: max(6 * count, 24)]
-    roots, residual = _newton(qp, seeds)
-    roots = roots[residual < 1e-8]
-    roots = np.where(np.abs(roots.imag) < 1e-9 * (1 + np.abs(roots)), roots.real + 0j, roots)
-    roots = roots[roots.imag >= 0]
-    keep: list[complex] = []
-    for r in roots[np.argsort(-roots.real)]:
-        if all(abs(r - k) > 1e-7 * (1 + abs(r)) for k in keep):
-            keep.append(r)
-    return np.array(keep[:count], dtype=complex)
+    return _refine(qp, seeds, count)
 
 
 def _collocation(qp: QuasiPolynomial) -> int:
