@@ -6,7 +6,7 @@ from __future__ import annotations
 from dash import html
 
 from ._figures import CENTRE_STYLE
-from ._state import CENTER_RULES, format_gain
+from ._state import format_gain
 
 __all__ = ["rms_table", "readout", "banner", "omega_hints", "shown_gains", "verdict_text",
            "RMS_ROWS"]

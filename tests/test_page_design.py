@@ -4,7 +4,6 @@ called directly, and the callbacks through Dash's HTTP dispatch (never a 500).""
 import json
 from contextvars import copy_context
 
-import numpy as np
 import pytest
 from dash import no_update
 from dash._callback_context import context_value
@@ -14,7 +13,7 @@ import wgc
 import wgc.design
 from app import app
 from pages import _compute, _ids, design
-from pages._state import DEFAULT_STATE, NUMERIC_FIELDS, from_query, parse, to_query
+from pages._state import DEFAULT_STATE, from_query, parse, to_query
 
 FIELDS = design.STATE_FIELDS
 
