@@ -3,19 +3,19 @@ print; bad input is one line on stderr and exit status 2."""
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 
+from . import _cli_optimize, _cli_simulate, _cli_sweep
 from ._cli_common import Parser, add_model_args, dump_json, model_from_args, number, omega_max_arg
 
 #: commands that live in their own modules, each with ``add_parser(subparsers)`` (adds the
 #: sub-commands named here) and ``run(args) -> int``
-EXTRA_COMMANDS = {
-    "_cli_simulate": ("simulate",),
-    "_cli_sweep": ("sweep", "delay-margin"),
-    "_cli_optimize": ("optimize",),
-}
+EXTRA_COMMANDS = (
+    (_cli_simulate, ("simulate",)),
+    (_cli_sweep, ("sweep", "delay-margin")),
+    (_cli_optimize, ("optimize",)),
+)
 
 
 def _design_args(p):
@@ -167,13 +167,7 @@ def build_parser() -> tuple[Parser, dict]:
     p.add_argument("--repeat", type=int, default=20)
     p.add_argument("--json", action="store_true")
     handlers["bench"] = cmd_bench
-    for name, commands in EXTRA_COMMANDS.items():
-        try:
-            module = importlib.import_module(f".{name}", __package__)
-        except ModuleNotFoundError as e:
-            if e.name != f"{__package__}.{name}":
-                raise
-            continue
+    for module, commands in EXTRA_COMMANDS:
         module.add_parser(sub)
         for command in commands:
             handlers[command] = module.run

@@ -6,9 +6,10 @@ before each run, so each run does the full work.
 
 from __future__ import annotations
 
-import importlib
 import statistics
 import time
+
+from . import _bench_simulation
 
 __all__ = ["median_ms", "run"]
 
@@ -48,13 +49,5 @@ def run(repeat: int = 20) -> dict:
     plane = pd_plane(car, 0.1)
     window = plane_window(d.pd)
     out["stability_map_150_ms"] = median_ms(lambda: stability_map(plane, *window, (150, 150)), repeat)
-    # later issues add their stages here (simulation, full recompute, baselines)
-    for name in ("_bench_simulation", "_bench_app"):
-        try:
-            extra = importlib.import_module(f".{name}", __package__)
-        except ModuleNotFoundError as e:
-            if e.name != f"{__package__}.{name}":
-                raise
-            continue
-        out.update(extra.run(repeat))
+    out.update(_bench_simulation.run(repeat))
     return out

@@ -4,7 +4,7 @@ plane recomputes stage 2 only."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -18,7 +18,7 @@ from .loop import DEFAULT_FILTER, GainPlane, check_tau, closed_loop, inner_loop,
 from .stability import StabilityMap, StabilityReport, analyze, stability_map
 
 __all__ = ["Stage", "Design", "design", "design_pd", "design_pi", "plane_window", "plane_map",
-           "MAP_SHAPE"]
+           "MAP_SHAPE", "CENTER_RULES"]
 
 #: cells per axis of the stability maps the app draws
 MAP_SHAPE = (150, 150)
@@ -83,10 +83,11 @@ def _line_value(line) -> float:
 
 
 def plane_window(stage: Stage, margin: float = 0.35) -> tuple[tuple[float, float], tuple[float, float]]:
-    """A window around the closed region (and the chosen point), ``margin`` of its size on
-    every side: the region, what bounds it, and the branches beyond."""
-    xs = np.concatenate([stage.g1, stage.closing[:, 0], [stage.gains[0]]])
-    ys = np.concatenate([stage.g2, stage.closing[:, 1], [stage.gains[1]]])
+    """A window around the closed region, ``margin`` of its size on every side: the
+    region, what bounds it, and the branches beyond. It depends on the region only, so a
+    stage and its stability map do not change with the chosen centre."""
+    xs = np.concatenate([stage.g1, stage.closing[:, 0]])
+    ys = np.concatenate([stage.g2, stage.closing[:, 1]])
     lo1, hi1, lo2, hi2 = xs.min(), xs.max(), ys.min(), ys.max()
     w1 = max(hi1 - lo1, 1e-6 * (1 + abs(hi1)), 1.0)
     w2 = max(hi2 - lo2, 1e-6 * (1 + abs(hi2)), 1.0)
@@ -95,14 +96,14 @@ def plane_window(stage: Stage, margin: float = 0.35) -> tuple[tuple[float, float
 
 
 @lru_cache(maxsize=64)
-def _map_cached(stage: Stage, shape: tuple[int, int]) -> StabilityMap:
-    g1_lim, g2_lim = plane_window(stage)
-    return stability_map(stage.plane, g1_lim, g2_lim, shape)
+def _map_cached(plane: GainPlane, g1_lim, g2_lim, shape: tuple[int, int]) -> StabilityMap:
+    return stability_map(plane, g1_lim, g2_lim, shape)
 
 
 def plane_map(stage: Stage, shape=MAP_SHAPE) -> StabilityMap:
-    """The exact stability map of a stage's plane over :func:`plane_window` (cached)."""
-    return _map_cached(stage, tuple(int(v) for v in shape))
+    """The exact stability map of a stage's plane over :func:`plane_window` (cached on the
+    plane and window, so every Stage of one plane shares it)."""
+    return _map_cached(stage.plane, *plane_window(stage), tuple(int(v) for v in shape))
 
 
 def _stage(plane: GainPlane, step: float, omega_max, center: str, names, stage_name: str,
@@ -129,9 +130,7 @@ def _stage(plane: GainPlane, step: float, omega_max, center: str, names, stage_n
                 raise
             centers["stable-centroid"] = None  # nothing stable in the window
     gains = centers[center]
-    return Stage(names, plane, provisional.omega, provisional.g1, provisional.g2, loc.step,
-                 loc.omega_max, loc.omega_max_auto, line, _line_value(line), provisional.closing,
-                 centers, center, gains, report_of(*gains), for_pd)
+    return replace(provisional, gains=gains, report=report_of(*gains))
 
 
 @lru_cache(maxsize=64)
@@ -187,5 +186,3 @@ def design(car: QuarterCar | None = None, *, tau: float = 0.1, pd_step: float = 
     pi = design_pi(car, tau, kf, kd, pi_step, pi_omega_max, center, n_filter, all_centers)
     return Design(car=car, tau=tau, n_filter=n_filter, pd=pd, pi=pi)
 
-
-__all__ += ["CENTER_RULES"]

@@ -24,8 +24,7 @@ import numpy as np
 from .car import OUTPUTS, QuarterCar
 from .loop import DEFAULT_FILTER, check_tau, pd_num_den, pi_num_den
 from .errors import ParameterError, check_positive
-from .road import (DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, SPATIAL_BAND, RoadProfile,
-                   check_road_class, check_speed, road_psd_temporal)
+from .road import DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, RoadProfile, band_quadrature
 from .simulate import ALL_OUTPUTS, Gains
 
 __all__ = ["plant_frequency_response", "passive_frequency_response",
@@ -98,17 +97,9 @@ def frequency_rms(car: QuarterCar, gains: Gains, *, tau: float = 0.1,
     elif method == "integral":
         if road is not None:
             road_class, speed_mps = road.road_class, road.speed_mps
-        road_class = check_road_class(road_class)
-        speed = check_speed(speed_mps)
         if not isinstance(points, int) or not 100 <= points <= 1_000_000:
             raise ParameterError("points", f"must be an integer between 100 and 1000000, got {points!r}")
-        f = np.geomspace(SPATIAL_BAND[0] * speed, SPATIAL_BAND[1] * speed, points)
-        # trapezoid weights on the non-uniform grid
-        weights = np.zeros_like(f)
-        steps = np.diff(f)
-        weights[:-1] += 0.5 * steps
-        weights[1:] += 0.5 * steps
-        weights *= road_psd_temporal(f, road_class, speed)
+        f, weights = band_quadrature(road_class, speed_mps, points)
     else:
         raise ParameterError("method", f'must be "harmonics" or "integral", got {method!r}')
     omega = 2.0 * np.pi * f

@@ -45,8 +45,8 @@ from .design import design, plane_map, plane_window
 from .errors import ParameterError, RegionError, check_finite, check_nonnegative, check_positive
 from .limits import MAX_OPTIMIZE_ITERATIONS, MAX_OPTIMIZE_POPSIZE, MAX_POLISH_EVALUATIONS
 from .loop import DEFAULT_FILTER, check_tau, closed_loop, inner_loop, pd_num_den, pi_num_den
-from .road import (DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, SPATIAL_BAND, check_road_class,
-                   check_seed, check_speed, road_psd_temporal)
+from .road import (DEFAULT_ROAD_CLASS, DEFAULT_SPEED_MPS, band_quadrature, check_road_class,
+                   check_seed, check_speed)
 from .simulate import ALL_OUTPUTS, IMPROVED_OUTPUTS, Gains, improvement_pct, simulate
 from .stability import analyze, rhp_count, shifted
 
@@ -85,12 +85,7 @@ def _band(car: QuarterCar, road_class: str, speed_mps: float):
     output ``OUTPUTS[i]`` to ``h`` and ``fu`` at ``s = j 2 pi f``, from
     ``C (sI - A)^-1 B + D``.
     """
-    f = np.geomspace(SPATIAL_BAND[0] * speed_mps, SPATIAL_BAND[1] * speed_mps, _POINTS)
-    steps = np.diff(f)
-    weights = np.zeros_like(f)
-    weights[:-1] += 0.5 * steps
-    weights[1:] += 0.5 * steps
-    weights *= road_psd_temporal(f, road_class, speed_mps)
+    f, weights = band_quadrature(road_class, speed_mps, _POINTS)
     s = 2j * np.pi * f
     a, b, c, d = car.state_matrices()
     x = np.linalg.solve(s[:, None, None] * np.eye(4) - a,

@@ -35,6 +35,7 @@ __all__ = [
     "ROAD_CLASSES", "REFERENCE_SPATIAL_FREQUENCY", "WAVINESS", "SPATIAL_BAND",
     "DEFAULT_ROAD_CLASS", "DEFAULT_SPEED_MPS", "DEFAULT_DURATION_S", "DEFAULT_DT_S",
     "RoadProfile", "road_profile", "road_psd_temporal", "road_variance", "check_time_grid",
+    "band_quadrature",
 ]
 
 #: ISO 8608 geometric-mean roughness Gd(n0) of classes A..H (m^3): 16e-6 * 4**k
@@ -120,6 +121,19 @@ def _band_power(f_low, f_high, road_class: str, speed_mps: float) -> np.ndarray:
     # G(f) = Gd(n0) n0^2 v f^-2, so the integral is Gd(n0) n0^2 v (1/a - 1/b)
     scale = ROAD_CLASSES[road_class] * REFERENCE_SPATIAL_FREQUENCY ** 2 * speed_mps
     return scale * (1.0 / a - 1.0 / b)
+
+
+def band_quadrature(road_class: str, speed_mps: float, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(f_hz, weights)`` with ``sum(weights * X(f))`` ~ ``integral X(f) G(f) df`` over the
+    band: a geometric grid of ``points`` frequencies, trapezoid weights times the road PSD."""
+    road_class = check_road_class(road_class)
+    speed = check_speed(speed_mps)
+    f = np.geomspace(*_temporal_band(speed), points)
+    steps = np.diff(f)
+    weights = np.zeros_like(f)
+    weights[:-1] += 0.5 * steps
+    weights[1:] += 0.5 * steps
+    return f, weights * road_psd_temporal(f, road_class, speed)
 
 
 def road_variance(road_class: str = DEFAULT_ROAD_CLASS,

@@ -66,55 +66,49 @@ def _base_grid(radius: float, tau: float) -> np.ndarray:
     return np.concatenate(parts)
 
 
+def _turn(f, w0: float, w1: float, v0: complex, v1: complex, depth: int = 5) -> float:
+    """Phase change of ``f`` from ``w0`` to ``w1``, split until every piece turns by less
+    than pi/4 (so the principal value of each piece is its true turn)."""
+    t = float(np.angle(v1 / v0))
+    if abs(t) <= _MAX_TURN or depth == 0:
+        return t
+    w = np.linspace(w0, w1, 9)
+    v = f(w)
+    v[0], v[-1] = v0, v1
+    return sum(_turn(f, w[k], w[k + 1], v[k], v[k + 1], depth - 1) for k in range(8))
+
+
 def _phase_sum(f, omega: np.ndarray, values: np.ndarray) -> float:
-    """Continuous phase change of ``f(j omega)`` along ``omega`` (refined where it turns)."""
+    """Continuous phase change of ``f(omega)`` along the grid, refined where it turns fast."""
     turn = np.angle(values[1:] / values[:-1])
-    for _ in range(6):
-        bad = np.flatnonzero(np.abs(turn) > _MAX_TURN)
-        if bad.size == 0:
-            break
-        pieces = []
-        for k in bad:
-            sub = np.linspace(omega[k], omega[k + 1], 17)
-            v = f(sub)
-            pieces.append(np.angle(v[1:] / v[:-1]).sum())
-        # replace each bad interval by its refined sum, then recheck the refined pieces
-        turn = turn.copy()
-        turn[bad] = pieces
-        # a refined interval can still hide a fast turn; refine its pieces next round
-        if np.all(np.abs(turn[bad]) < np.pi):
-            break
+    for k in np.flatnonzero(np.abs(turn) > _MAX_TURN):
+        turn[k] = _turn(f, omega[k], omega[k + 1], values[k], values[k + 1])
     return float(turn.sum())
 
 
-def _tail_phase(a: np.ndarray, a_roots: np.ndarray, value_a_ratio: complex, radius: float) -> float:
-    """Phase change of Delta(j omega) on [radius, inf): that of A plus the bounded factor."""
-    arg_a = np.sum(np.pi / 2 - np.angle(1j * radius - a_roots))
-    return float(arg_a - np.angle(value_a_ratio))
+def _tail_phase(a_roots: np.ndarray, radius: float, ratio) -> np.ndarray:
+    """Phase change of Delta(j omega) on [radius, inf): that of A (from its roots, all
+    inside the radius) plus that of ``Delta/A``, which stays within (-pi/2, pi/2) and ends
+    at 0; ``ratio`` is ``Delta/A`` at ``j radius``."""
+    return np.sum(np.pi / 2 - np.angle(1j * radius - a_roots)) - np.angle(ratio)
 
 
-def _count(qp: QuasiPolynomial, b_bound: np.ndarray | None = None) -> tuple[float, float]:
-    """(continuous root count, radius used) by the argument principle."""
-    n = qp.degree
-    radius = root_bound(qp.a, qp.b if b_bound is None else b_bound)
-    omega = _base_grid(radius, qp.tau)
-    values = qp(1j * omega)
-    if np.any(values == 0):
-        return np.nan, radius
-    phase = _phase_sum(lambda w: qp(1j * w), omega, values)
-    a_roots = np.roots(qp.a)
-    s_end = 1j * radius
-    ratio = values[-1] / np.polyval(qp.a, s_end)
-    phase += _tail_phase(qp.a, a_roots, ratio, radius)
-    return n / 2 - phase / np.pi, radius
+def _as_count(n: int, phase: float) -> int:
+    """``Z = n/2 - phase/pi`` as an integer, ``-1`` where it is not one (a root on the axis)."""
+    z = n / 2 - phase / np.pi
+    return int(round(z)) if np.isfinite(z) and abs(z - round(z)) < 0.2 else -1
 
 
 def rhp_count(qp: QuasiPolynomial) -> int:
     """Number of roots with ``Re s > 0`` (``-1`` if a root sits on the imaginary axis)."""
-    z, _ = _count(qp)
-    if not np.isfinite(z) or abs(z - round(z)) > 0.2:
+    radius = root_bound(qp.a, qp.b)
+    omega = _base_grid(radius, qp.tau)
+    values = qp(1j * omega)
+    if np.any(values == 0):
         return -1
-    return int(round(z))
+    phase = _phase_sum(lambda w: qp(1j * w), omega, values)
+    phase += _tail_phase(np.roots(qp.a), radius, values[-1] / np.polyval(qp.a, 1j * radius))
+    return _as_count(qp.degree, phase)
 
 
 def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
@@ -131,17 +125,15 @@ def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
     omega = _base_grid(radius, plane.tau)
     a, b0, b1, b2 = plane.terms(omega)
     values = (a + b0)[None, :] + g1[:, None] * b1[None, :] + g2[:, None] * b2[None, :]
-    turn = np.angle(values[:, 1:] / values[:, :-1])
-    a_roots = np.roots(plane.a)
-    arg_a = np.sum(np.pi / 2 - np.angle(1j * radius - a_roots))
-    ratio = values[:, -1] / a[-1]
+    tail = _tail_phase(np.roots(plane.a), radius, values[:, -1] / a[-1])
     n = len(plane.a) - 1
     for i in range(g1.size):
-        if np.any(np.abs(turn[i]) > _MAX_TURN) or np.any(values[i] == 0):
-            out[i] = rhp_count(plane.quasi_polynomial(g1[i], g2[i]))
+        if np.any(values[i] == 0):
+            out[i] = -1
             continue
-        z = n / 2 - (turn[i].sum() + arg_a - np.angle(ratio[i])) / np.pi
-        out[i] = int(round(z)) if abs(z - round(z)) < 0.2 else -1
+        # only fast-turning intervals evaluate the quasi-polynomial again
+        f = lambda w, x=g1[i], y=g2[i]: plane.quasi_polynomial(x, y)(1j * w)  # noqa: E731
+        out[i] = _as_count(n, _phase_sum(f, omega, values[i]) + tail[i])
     return out
 
 
@@ -173,8 +165,6 @@ def _generator_eigenvalues(qp: QuasiPolynomial, m: int) -> np.ndarray:
     scale = max(abs(a[-1]) ** (1 / n), 1e-3) if a[-1] != 0 else max(np.abs(a[1:]).max() ** (1 / n), 1.0)
     powers = scale ** np.arange(n, -1, -1)
     a_s, b_s = a / powers * scale ** n, b / powers * scale ** n
-    a_s /= a_s[0]
-    b_s /= a[0] if a[0] else 1.0
     l0 = np.zeros((n, n))
     l0[:-1, 1:] = np.eye(n - 1)
     l0[-1] = -a_s[:0:-1]
@@ -453,14 +443,13 @@ def stability_map(plane: GainPlane, g1_lim, g2_lim, shape=(150, 150)) -> Stabili
         rhp = rhp_counts(plane, gx.ravel(), gy.ravel()).reshape(n2, n1)
         tests = rhp.size
 
-    keep = inside.copy()
-    bx_plot = np.where(keep, bx, np.nan)
-    by_plot = np.where(keep, by, np.nan)
+    bx_plot = np.where(inside, bx, np.nan)
+    by_plot = np.where(inside, by, np.nan)
     # NaN breaks where a segment is not joined
     cut = np.flatnonzero(~joined)
     bx_plot = np.insert(bx_plot, cut + 1, np.nan)
     by_plot = np.insert(by_plot, cut + 1, np.nan)
-    om_plot = np.insert(np.where(keep, omega, np.nan), cut + 1, np.nan)
+    om_plot = np.insert(np.where(inside, omega, np.nan), cut + 1, np.nan)
     good = ~(np.isnan(bx_plot) & np.concatenate([[True], np.isnan(bx_plot[:-1])]))
     return StabilityMap(g1=g1, g2=g2, rhp=rhp, boundary_cells=marked,
                         branches=(bx_plot[good], by_plot[good], om_plot[good]), tests=tests)
