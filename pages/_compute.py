@@ -66,6 +66,29 @@ def _map(stage):
     return wgc.design.plane_map(stage)  # cached in the core on the stage
 
 
+class _CentreVerdict:
+    """A centre's verdict: ``stable`` from one exact root count (what the planes and the
+    readout show); the full report (``rhp_roots``, ``spectral_abscissa``, ...) only when
+    asked, e.g. by a download."""
+
+    def __init__(self, quasi_polynomial):
+        self._qp = quasi_polynomial
+        self.stable = wgc.stability.is_stable(quasi_polynomial)
+
+    def __getattr__(self, name):
+        return getattr(wgc.stability.analyze(self._qp), name)
+
+
+@functools.lru_cache(maxsize=512)
+def _inner_centre(car, tau: float, kf: float, kd: float) -> _CentreVerdict:
+    return _CentreVerdict(wgc.loop.inner_loop(car, tau, kf, kd))
+
+
+@functools.lru_cache(maxsize=512)
+def _loop_centre(car, tau: float, kf: float, kd: float, kp: float, ki: float) -> _CentreVerdict:
+    return _CentreVerdict(wgc.loop.closed_loop(car, tau, kf, kd, kp, ki))
+
+
 @functools.lru_cache(maxsize=512)
 def _inner_verdict(car, tau: float, kf: float, kd: float):
     return wgc.stability.analyze(wgc.loop.inner_loop(car, tau, kf, kd))
@@ -89,7 +112,7 @@ def _simulation(car, tau: float, gains: tuple[float, float, float, float], road_
 
 
 def clear_caches() -> None:
-    for f in (_inner_verdict, _loop_verdict, _road, _simulation):
+    for f in (_inner_centre, _loop_centre, _inner_verdict, _loop_verdict, _road, _simulation):
         f.cache_clear()
 
 
@@ -101,7 +124,7 @@ class StageView:
 
     stage: object                 # wgc Stage
     map: object                   # wgc StabilityMap
-    centre_verdicts: dict         # rule -> StabilityReport
+    centre_verdicts: dict         # rule -> _CentreVerdict (.stable; the report on demand)
     selected: tuple[float, float]
     source: str                   # "wgc" (the chosen centre), "clicked" or "typed"
     verdict: object               # StabilityReport of the selected point for this stage
@@ -156,7 +179,7 @@ def _compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     pd_gains, pd_source = _selected(state, "pd", pd_stage)
     pd_view = StageView(
         stage=pd_stage, map=pd_map,
-        centre_verdicts={rule: _inner_verdict(car, tau, *map(float, g))
+        centre_verdicts={rule: _inner_centre(car, tau, *map(float, g))
                          for rule, g in pd_stage.centers.items() if g is not None},
         selected=pd_gains, source=pd_source, verdict=_inner_verdict(car, tau, *pd_gains))
 
@@ -171,7 +194,7 @@ def _compute(state: dict) -> tuple[Result | None, dict[str, str]]:
         pi_gains, pi_source = _selected(state, "pi", pi_stage)
         pi_view = StageView(
             stage=pi_stage, map=pi_map,
-            centre_verdicts={rule: _loop_verdict(car, tau, *pd_gains, *map(float, g))
+            centre_verdicts={rule: _loop_centre(car, tau, *pd_gains, *map(float, g))
                              for rule, g in pi_stage.centers.items() if g is not None},
             selected=pi_gains, source=pi_source,
             verdict=_loop_verdict(car, tau, *pd_gains, *pi_gains))

@@ -1,9 +1,11 @@
 """Figure builders: each takes results (the core's, or display-ready arrays from
-``_compute``) and returns a ``go.Figure``. They compute nothing.
+``_compute``) and returns a Plotly figure as a plain ``{"data", "layout"}`` dict. They
+compute nothing.
 
-The figures are written as plain specs and wrapped without Plotly's per-property
-validation (that alone cost ~80 ms per update); the tests validate every builder's output
-by rebuilding it with validation on. Arrays stay numpy, so Dash sends them as compact
+The figures are plain specs: a ``go.Figure`` would validate every property (~80 ms per
+update) and deep-copy itself again when Dash serialises it (~20 ms); the tests validate
+every builder's output by building a ``go.Figure`` from it. Arrays stay numpy, so Dash
+sends them as compact
 base64 typed arrays (uint8 for the stability maps, float32 for curves).
 
 Colours and line styles survive colour-blind viewing (Okabe-Ito palette); passive and
@@ -12,7 +14,7 @@ active differ in lightness, width and (in the PSD) dash as well as in hue."""
 from __future__ import annotations
 
 import numpy as np
-import plotly.graph_objects as go
+from _plotly_utils.utils import to_typed_array_spec
 
 __all__ = ["PASSIVE", "ACTIVE", "plane_figure", "selected_trace", "selected_patch",
            "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
@@ -48,11 +50,21 @@ TIME_ROWS = (
 )
 
 
-def _figure(data: list, layout: dict) -> go.Figure:
+def _figure(data: list, layout: dict) -> dict:
     base = dict(font=FONT, paper_bgcolor="#ffffff", plot_bgcolor="#ffffff",
                 margin=dict(l=70, r=20, t=50, b=55), legend=dict(font=dict(size=13)),
                 hoverlabel=dict(font=dict(size=14)))
-    return go.Figure({"data": data, "layout": {**base, **layout}}, _validate=False)
+    return {"data": [_typed(trace) for trace in data], "layout": {**base, **layout}}
+
+
+def _typed(value):
+    """numpy arrays -> Plotly typed arrays ``{"dtype", "bdata"}`` (compact, and nothing left
+    for the JSON encoder to walk); only traces hold arrays."""
+    if isinstance(value, np.ndarray):
+        return to_typed_array_spec(value)
+    if isinstance(value, dict):
+        return {key: _typed(item) for key, item in value.items()}
+    return value
 
 
 def _f32(values) -> np.ndarray:
@@ -103,7 +115,7 @@ def selected_patch(view):
 _FIXED_TRACES = 5
 
 
-def plane_figure(view, *, title: str) -> go.Figure:
+def plane_figure(view, *, title: str) -> dict:
     """A gain plane: the exact stable set (heatmap of right-half-plane root counts, which
     also makes every point of the plane clickable), the boundary locus up to omega_max,
     the closing segment on the real-root line, the higher-frequency branches, the centres
@@ -176,20 +188,20 @@ def plane_figure(view, *, title: str) -> go.Figure:
         yaxis=dict(_AXIS, title=dict(text=y_name), range=y_range, showgrid=False)))
 
 
-def empty_plane(message: str | None) -> go.Figure:
+def empty_plane(message: str | None) -> dict:
     """The PI plane when no PI region exists for the selected PD gains."""
     return empty_figure("No PI region for these PD gains" + (f":<br>{message}" if message else "")
                         + "<br>Click inside the shaded set of the PD plane.")
 
 
-def empty_figure(message: str) -> go.Figure:
+def empty_figure(message: str) -> dict:
     return _figure([], dict(
         annotations=[dict(text=message, xref="paper", yref="paper", x=0.5, y=0.5,
                           showarrow=False, font=dict(size=16, color=BAD))],
         xaxis=dict(visible=False), yaxis=dict(visible=False)))
 
 
-def time_figure(display: dict, *, show_active: bool) -> go.Figure:
+def time_figure(display: dict, *, show_active: bool) -> dict:
     """Road input and the time responses, passive (light grey, wide) vs. active (dark
     blue, narrow), in stacked rows sharing the time axis.
 
@@ -230,7 +242,7 @@ def time_figure(display: dict, *, show_active: bool) -> go.Figure:
                               margin=dict(l=80, r=20, t=40, b=50)))
 
 
-def psd_figure(curves: dict) -> go.Figure:
+def psd_figure(curves: dict) -> dict:
     """PSD of body acceleration on log axes; ``curves`` maps "passive"/"active" to
     ``(f_hz, pxx)`` (``_compute.psd_curves``)."""
     styles = {"passive": (PASSIVE_PSD, "passive"), "active": (ACTIVE, "active (PI-PD)")}

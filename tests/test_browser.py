@@ -248,3 +248,36 @@ def test_method_page_renders_its_equations(dash_duo):
     _wait_for_design(dash_duo)
     assert dash_duo.find_element(f"#{_ids.FIELD['tau']}").get_attribute("value") == "0.12"
     assert dash_duo.get_logs() == []
+
+
+def test_click_to_rms_table_latency_median_of_five(dash_duo, default_result):
+    """Five clicks on different stable cells of the PD plane; each must redraw the RMS
+    table. Prints the median time from the click's dispatch (after the pointer's hover
+    pause) to the new table; it is reported, not asserted (shared machine)."""
+    import statistics
+
+    dash_duo.start_server(app)
+    _wait_for_design(dash_duo)
+    pd = default_result.pd
+    avoid = list(pd.stage.centers.values())
+    times = []
+    for _ in range(5):
+        target = _cell(pd, stable=True, avoid=avoid)
+        avoid.append(target)
+        before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
+        area = dash_duo.find_element(f"#{_ids.PD_GRAPH} .nsewdrag")
+        x_range, y_range = _cell_range(pd.map.g1), _cell_range(pd.map.g2)
+        fx = (target[0] - x_range[0]) / (x_range[1] - x_range[0])
+        fy = (target[1] - y_range[0]) / (y_range[1] - y_range[0])
+        dx = int(round((fx - 0.5) * area.size["width"]))
+        dy = int(round((0.5 - fy) * area.size["height"]))
+        chain = ActionChains(dash_duo.driver).move_to_element_with_offset(area, dx, dy).pause(0.2)
+        chain.perform()
+        started = time.monotonic()
+        ActionChains(dash_duo.driver).click().perform()
+        _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != before,
+                    message="a new RMS table")
+        times.append(time.monotonic() - started)
+    print(f"click to RMS table, median of 5: {1000 * statistics.median(times):.0f} ms "
+          f"(all: {', '.join(f'{1000 * t:.0f}' for t in times)} ms)")
+    assert dash_duo.get_logs() == []

@@ -26,6 +26,13 @@ def _refresh(selection=None, search="", **changes):
     return design.refresh(_fields(**changes), selection or {"pd": None, "pi": None}, search)
 
 
+def _fig(spec):
+    """A validated go.Figure of a builder's plain spec (raises on any invalid property)."""
+    import plotly.graph_objects as go
+
+    return go.Figure(spec)
+
+
 def _text(component) -> str:
     """All text of a Dash component tree."""
     if component is None:
@@ -121,9 +128,9 @@ def test_refresh_shows_the_core_design():
     assert "centre: WGC eq. 12" in text and "stable" in text
     rms = _text(out["rms_table"])
     assert "%" in rms
-    pd_names = [trace.name for trace in out["pd_figure"].data]
+    pd_names = [trace.name for trace in _fig(out["pd_figure"]).data]
     assert any(name.startswith("boundary") for name in pd_names)
-    assert out["pd_figure"].data[0].type == "heatmap"
+    assert _fig(out["pd_figure"]).data[0].type == "heatmap"
     assert out["hints"]["pd_omega_max"].startswith("auto: 15.79")
 
 
@@ -162,10 +169,10 @@ def test_clicked_pd_gains_redesign_stage_two():
 def test_unstable_choice_shows_banner_and_no_active_response():
     out = _refresh({"pd": {"kf": 5767.0, "kd": -3000.0, "source": "clicked"}, "pi": None})
     assert "Unstable" in _text(out["banner"])
-    names = [trace.name for trace in out["time_figure"].data]
+    names = [trace.name for trace in _fig(out["time_figure"]).data]
     assert "passive" in names and "active (PI-PD)" not in names
     # the planes stay drawn and clickable
-    assert out["pd_figure"].data[0].type == "heatmap"
+    assert _fig(out["pd_figure"]).data[0].type == "heatmap"
 
 
 def test_centre_that_does_not_stabilise_is_named():
@@ -173,7 +180,7 @@ def test_centre_that_does_not_stabilise_is_named():
     out = _refresh(tau="0.2")
     assert "NOT stabilising" in _text(out["readout"])
     assert "Unstable" in _text(out["banner"])
-    annotations = [a.text for a in out["pd_figure"].layout.annotations]
+    annotations = [a.text for a in _fig(out["pd_figure"]).layout.annotations]
     assert any("not stabilising" in text for text in annotations)
 
 
@@ -317,11 +324,10 @@ def test_http_dispatch_bad_input_is_a_message_not_a_500(name, raw, caplog):
                                                      "source": "clicked"}, "pi": None}, "0.1")])
 def test_figures_are_valid_plotly(selection, tau):
     # the builders skip Plotly's validation for speed: validate here instead
-    import plotly.graph_objects as go
-
     out = _refresh(selection, tau=tau)
     for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure"):
-        go.Figure(out[key].to_plotly_json())
+        assert isinstance(out[key], dict)
+        _fig(out[key])
 
 
 def test_click_sends_a_patch_for_an_unchanged_plane():
@@ -334,7 +340,7 @@ def test_click_sends_a_patch_for_an_unchanged_plane():
     patch = out["pi_figure"].to_plotly_json()["operations"][0]
     assert patch["operation"] == "Assign" and patch["params"]["value"]["x"] == [-3000.0]
     # the patched trace is the selected point of the full figure
-    full = _refresh(selection)["pi_figure"]
+    full = _fig(_refresh(selection)["pi_figure"])
     index = patch["location"][1]
     assert full.data[index].name.startswith("selected") and index == len(full.data) - 1
     # a click on the PD plane redraws the PI plane in full

@@ -20,7 +20,8 @@ from .loop import DEFAULT_FILTER, check_tau, pd_num_den, pi_num_den
 from .road import RoadProfile, road_profile
 from .simulate import ALL_OUTPUTS, Gains, simulate
 
-__all__ = ["pade_closed_loop", "pade_simulate", "passive_simulate", "bench_simulation"]
+__all__ = ["pade_closed_loop", "pade_simulate", "passive_simulate", "bench_simulation",
+           "pade_stability_map"]
 
 
 def pade_closed_loop(car: QuarterCar, gains: Gains, *, tau: float = 0.1, order: int = 6,
@@ -112,3 +113,21 @@ def bench_simulation(runs: int = 20, pade_runs: int = 20, order: int = 6) -> dic
     pade = _median_ms(pade_route, pade_runs, warmup=1)
     return {"ours_ms": ours, "ours_stability_ms": stability, f"pade{order}_ms": pade,
             "runs": runs, "pade_runs": pade_runs}
+
+
+def pade_stability_map(plane, g1_axis, g2_axis, *, order: int = 6) -> np.ndarray:
+    """Stable cells of a gain plane the python-control way: the delay replaced by
+    ``control.pade(tau, order)``, the closed-loop polynomial's roots by ``numpy.roots`` at
+    every grid point (a Python loop, as a user would write it). For comparison only: the
+    Pade polynomial is not the loop's characteristic equation."""
+    import control
+
+    num, den = control.pade(plane.tau, order) if plane.tau > 0 else ([1.0], [1.0])
+    a_den = np.polymul(plane.a, den)
+    b0, b1, b2 = (np.polymul(p, num) for p in (plane.b0, plane.b1, plane.b2))
+    stable = np.zeros((len(g2_axis), len(g1_axis)), dtype=bool)
+    for i, y in enumerate(g2_axis):
+        for j, x in enumerate(g1_axis):
+            poly = np.polyadd(a_den, np.polyadd(b0, np.polyadd(x * b1, y * b2)))
+            stable[i, j] = np.roots(poly).real.max() < 0
+    return stable

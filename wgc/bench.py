@@ -30,9 +30,10 @@ def median_ms(fn, repeat: int = 20, setup=None) -> float:
 
 
 def _clear_caches():
-    from . import design as design_module
+    from . import design as design_module, stability
 
-    for f in (design_module.design_pd, design_module.design_pi, design_module._map_cached):
+    for f in (design_module.design_pd, design_module.design_pi, design_module._map_cached,
+              stability._analyze_cached):
         f.cache_clear()
 
 
@@ -50,4 +51,16 @@ def run(repeat: int = 20) -> dict:
     window = plane_window(d.pd)
     out["stability_map_150_ms"] = median_ms(lambda: stability_map(plane, *window, (150, 150)), repeat)
     out.update(_bench_simulation.run(repeat))
+    out.update(_app_stages(repeat))
     return out
+
+
+def _app_stages(repeat: int) -> dict:
+    """The design page's update path (``pages._bench``), when the app is importable: the one
+    place where the benchmark reaches past the library, so that it times exactly what the
+    callback runs. Without dash (a bare library install) these figures are absent."""
+    try:
+        from pages import _bench as app_bench
+    except ImportError as e:
+        return {"app_stages": f"not measured: {e}"}
+    return app_bench.run(repeat)

@@ -51,6 +51,14 @@ def pi_num_den(kp: float, ki: float):
     return np.array([kp, ki]), np.array([1.0, 0.0])
 
 
+def horner(p: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """``p(s)`` for coefficients highest power first (np.polyval without its overhead)."""
+    y = np.full(np.shape(s), p[0], dtype=complex)
+    for c in p[1:]:
+        y = y * s + c
+    return y
+
+
 def _trim(p: np.ndarray) -> np.ndarray:
     p = np.atleast_1d(np.asarray(p, dtype=float))
     nz = np.flatnonzero(p)
@@ -82,16 +90,16 @@ class QuasiPolynomial:
 
     def __call__(self, s):
         s = np.asarray(s, dtype=complex)
-        return np.polyval(self.a, s) + np.polyval(self.b, s) * np.exp(-self.tau * s)
+        return horner(self.a, s) + horner(self.b, s) * np.exp(-self.tau * s)
 
     def derivative(self, s):
         s = np.asarray(s, dtype=complex)
-        return np.polyval(self._da, s) + np.polyval(self._db, s) * np.exp(-self.tau * s)
+        return horner(self._da, s) + horner(self._db, s) * np.exp(-self.tau * s)
 
     def terms_magnitude(self, s):
         """``|A(s)| + |B(s) e^{-tau s}|``: the scale against which a residual is small."""
         s = np.asarray(s, dtype=complex)
-        return np.abs(np.polyval(self.a, s)) + np.abs(np.polyval(self.b, s) * np.exp(-self.tau * s))
+        return np.abs(horner(self.a, s)) + np.abs(horner(self.b, s) * np.exp(-self.tau * s))
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,8 +126,8 @@ class GainPlane:
         """``A, B0, B1, B2`` at ``s = j omega`` (the B's times ``e^{-j omega tau}``)."""
         s = 1j * np.asarray(omega, dtype=float)
         e = np.exp(-self.tau * s)
-        return (np.polyval(self.a, s), np.polyval(self.b0, s) * e,
-                np.polyval(self.b1, s) * e, np.polyval(self.b2, s) * e)
+        return (horner(self.a, s), horner(self.b0, s) * e,
+                horner(self.b1, s) * e, horner(self.b2, s) * e)
 
     def real_root_line(self) -> tuple[float, float, float]:
         """``(c1, c2, c0)`` of the real-root boundary ``Delta(0) = 0``:

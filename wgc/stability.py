@@ -22,6 +22,7 @@ No Pade approximation and no Hurwitz test decides anything here.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import ndimage
@@ -31,7 +32,7 @@ from .limits import MAX_MAP_SIDE
 from .locus import boundary
 from .loop import GainPlane, QuasiPolynomial
 
-__all__ = ["StabilityReport", "analyze", "rhp_count", "rhp_counts", "rightmost_roots",
+__all__ = ["StabilityReport", "analyze", "is_stable", "rhp_count", "rhp_counts", "rightmost_roots",
            "root_bound", "StabilityMap", "stability_map"]
 
 _MAX_TURN = np.pi / 4
@@ -99,12 +100,23 @@ def _as_count(n: int, phase: float) -> int:
     return int(round(z)) if np.isfinite(z) and abs(z - round(z)) < 0.2 else -1
 
 
+def _root_at_origin(value, a0, b0) -> bool:
+    """``Delta(0)`` zero to rounding: a root at the origin (the real-root boundary)."""
+    return abs(value) <= 1e-10 * (abs(a0) + abs(b0))
+
+
+def is_stable(qp: QuasiPolynomial) -> bool:
+    """Exactly stable (no root with ``Re s >= 0``): one argument-principle count, the cheap
+    verdict for many points; :func:`analyze` adds the rightmost roots."""
+    return rhp_count(qp) == 0
+
+
 def rhp_count(qp: QuasiPolynomial) -> int:
     """Number of roots with ``Re s > 0`` (``-1`` if a root sits on the imaginary axis)."""
     radius = root_bound(qp.a, qp.b)
     omega = _base_grid(radius, qp.tau)
     values = qp(1j * omega)
-    if np.any(values == 0):
+    if np.any(values == 0) or _root_at_origin(values[0], qp.a[-1], qp.b[-1]):
         return -1
     phase = _phase_sum(lambda w: qp(1j * w), omega, values)
     phase += _tail_phase(np.roots(qp.a), radius, values[-1] / np.polyval(qp.a, 1j * radius))
@@ -127,8 +139,10 @@ def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
     values = (a + b0)[None, :] + g1[:, None] * b1[None, :] + g2[:, None] * b2[None, :]
     tail = _tail_phase(np.roots(plane.a), radius, values[:, -1] / a[-1])
     n = len(plane.a) - 1
+    origin_scale = abs(plane.a[-1]) + abs(plane.b0[-1])
     for i in range(g1.size):
-        if np.any(values[i] == 0):
+        b_origin = abs(g1[i] * plane.b1[-1]) + abs(g2[i] * plane.b2[-1])
+        if np.any(values[i] == 0) or _root_at_origin(values[i, 0], origin_scale, b_origin):
             out[i] = -1
             continue
         # only fast-turning intervals evaluate the quasi-polynomial again
@@ -182,7 +196,7 @@ def _generator_eigenvalues(qp: QuasiPolynomial, m: int) -> np.ndarray:
     return np.linalg.eigvals(big) * scale
 
 
-def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 30) -> tuple[np.ndarray, np.ndarray]:
+def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 12) -> tuple[np.ndarray, np.ndarray]:
     s = s.astype(complex)
     active = np.ones(s.shape, dtype=bool)
     for _ in range(iterations):
@@ -295,8 +309,17 @@ class StabilityReport:
 
 def analyze(qp: QuasiPolynomial, count: int = 6) -> StabilityReport:
     """Exact stability of ``qp``: RHP root count (argument principle), spectral abscissa and
-    the rightmost roots (collocation seeds, Newton-refined), cross-checked against each
-    other; the count decides."""
+    the rightmost roots (Pade or collocation seeds, Newton-refined), cross-checked against
+    each other; the count decides.
+
+    Memoised on the coefficients: the design, the page's verdicts and the simulation ask
+    about the same loops."""
+    return _analyze_cached(qp.a.tobytes(), qp.b.tobytes(), float(qp.tau), int(count))
+
+
+@lru_cache(maxsize=2048)
+def _analyze_cached(a: bytes, b: bytes, tau: float, count: int) -> StabilityReport:
+    qp = QuasiPolynomial(np.frombuffer(a), np.frombuffer(b), tau)
     z = rhp_count(qp)
     roots = _refine(qp, _pade_seeds(qp), count)
     certified = _certified(qp, roots, z)
@@ -310,6 +333,7 @@ def analyze(qp: QuasiPolynomial, count: int = 6) -> StabilityReport:
     abscissa = float(roots.real.max()) if roots.size else -np.inf
     # a root on the imaginary axis (to rounding) is not stable
     marginal = abscissa > -1e-9 * (1 + (np.abs(roots).max() if roots.size else 0))
+    roots.setflags(write=False)
     return StabilityReport(stable=(z == 0 and not marginal), rhp_roots=z, spectral_abscissa=abscissa,
                            rightmost_roots=roots)
 
@@ -367,13 +391,16 @@ def _branches(plane: GainPlane, box: tuple[float, float, float, float], cell: tu
             break
         k = np.flatnonzero(long)
         pieces = np.minimum(np.ceil(np.nan_to_num(length[k], nan=64, posinf=64) / 0.4), 64).astype(int)
-        extra = np.concatenate([np.linspace(omega[i], omega[i + 1], p + 1)[1:-1]
-                                for i, p in zip(k, pieces)])
+        # pieces[i] - 1 new samples evenly inside segment k[i], all at once
+        owner = np.repeat(np.arange(k.size), pieces - 1)
+        first = np.cumsum(pieces - 1) - (pieces - 1)
+        fraction = (np.arange(owner.size) - first[owner] + 1) / pieces[owner]
+        extra = omega[k][owner] + fraction * (omega[k + 1] - omega[k])[owner]
         e1, e2 = boundary(plane, extra)
-        order = np.argsort(np.concatenate([omega, extra]), kind="stable")
-        omega = np.concatenate([omega, extra])[order]
-        g1 = np.concatenate([g1, e1])[order]
-        g2 = np.concatenate([g2, e2])[order]
+        where = k[owner] + 1  # np.insert keeps the order of equal positions
+        omega = np.insert(omega, where, extra)
+        g1 = np.insert(g1, where, e1)
+        g2 = np.insert(g2, where, e2)
     u, v = (g1 - x0) / dx, (g2 - y0) / dy
     inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2) & np.isfinite(u) & np.isfinite(v)
     length = np.hypot(np.diff(u), np.diff(v))
@@ -427,7 +454,8 @@ def stability_map(plane: GainPlane, g1_lim, g2_lim, shape=(150, 150)) -> Stabili
     rhp = np.full((n2, n1), -1, dtype=int)
     tests = 0
     if count:
-        depth = ndimage.distance_transform_edt(~marked)
+        # taxicab depth is enough to pick each piece's innermost cell
+        depth = ndimage.distance_transform_cdt(~marked, metric="taxicab")
         centres = ndimage.maximum_position(depth, labels, index=np.arange(1, count + 1))
         ci = np.array([c[0] for c in centres])
         cj = np.array([c[1] for c in centres])
@@ -436,7 +464,8 @@ def stability_map(plane: GainPlane, g1_lim, g2_lim, shape=(150, 150)) -> Stabili
         lookup = np.concatenate([[-1], counts])
         rhp = lookup[labels]
         if marked.any():
-            _, (ni, nj) = ndimage.distance_transform_edt(marked, return_indices=True)
+            _, (ni, nj) = ndimage.distance_transform_cdt(marked, metric="taxicab",
+                                                          return_indices=True)
             rhp[marked] = rhp[ni[marked], nj[marked]]
     else:  # every cell touches the boundary: test them all
         gx, gy = np.meshgrid(g1, g2)
