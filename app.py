@@ -1,7 +1,8 @@
 """The WGC dashboard: the Dash shell. The pages live in pages/, the numbers in wgc/.
 
 Serve with ``python app.py`` (HOST, PORT from the environment, DEBUG=1 for debug mode) or,
-in production, ``gunicorn app:server``.
+in production, ``gunicorn app:server``. With REDIS_URL set, the delay sweeps run on Celery
+workers started as ``celery -A app:celery_app worker`` (same code, same REDIS_URL).
 """
 
 import os
@@ -14,6 +15,8 @@ from pages import _ids
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
                 meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
 server = app.server
+# after the pages are imported: None unless REDIS_URL is set (pages/sweep.py)
+from pages.sweep import celery_app  # noqa: E402
 
 
 @server.route("/healthz")

@@ -23,20 +23,38 @@ IDS = {k: PREFIX + k for k in ("tau-min", "tau-max", "steps", "center", "road", 
                                "run", "cancel", "progress", "status", "graph", "interval", "model")}
 
 
+def _celery(url: str):
+    """The Celery app of the sweep jobs: Redis at ``url`` is broker and result store.
+
+    A worker loads it through the Dash app (``celery -A app:celery_app worker``), so it
+    registers the same background callbacks, under the same task names, as the web server.
+    """
+    from celery import Celery
+
+    celery = Celery("wgc", broker=url, backend=url)
+    # a pool process takes one sweep at a time, so a long one does not hold queued ones back.
+    # Cancel is Celery's revoke(terminate=True): it stops a running sweep in the prefork pool
+    # (the default), not in --pool=solo, which cannot act on it before the task ends.
+    celery.conf.update(broker_connection_retry_on_startup=True, worker_prefetch_multiplier=1)
+    return celery
+
+
 def _manager():
     """Diskcache by default (a fixed, shared folder, so every gunicorn worker sees every job);
     Celery on Redis when REDIS_URL is set."""
     url = os.environ.get("REDIS_URL")
     if url:
-        from celery import Celery
         from dash import CeleryManager
 
-        return CeleryManager(Celery(__name__, broker=url, backend=url))
+        return CeleryManager(_celery(url))
     folder = os.environ.get("WGC_CACHE_DIR", os.path.join(os.getcwd(), ".cache", "wgc"))
     return DiskcacheManager(diskcache.Cache(os.path.join(folder, "background")))
 
 
 MANAGER = _manager()
+#: the Celery app when REDIS_URL is set (re-exported as ``app.celery_app``), else None
+celery_app = MANAGER.handle if isinstance(MANAGER, dash.CeleryManager) else None
+
 MODEL_KEYS = ("m1", "m2", "k1", "k2", "c1")
 
 
