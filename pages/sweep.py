@@ -39,14 +39,25 @@ def _celery(url: str):
     return celery
 
 
+class _CeleryManager(dash.CeleryManager):
+    """Dash's CeleryManager, but the secret that signs the job handles is stored in Redis
+    without the results' expiry (Celery's backend ``set`` gives every key a day): after a
+    day, a gunicorn worker started anew would make a second secret, and every poll that
+    lands on a worker holding the other one would fail. ``DASH_SECRET_KEY`` overrides it."""
+
+    def get_or_create_signing_secret(self, generate):
+        client = self.handle.backend.client
+        client.set(self.SIGNING_SECRET_KEY, generate(), nx=True)
+        client.persist(self.SIGNING_SECRET_KEY)  # one stored with a TTL by an older version
+        return client.get(self.SIGNING_SECRET_KEY)
+
+
 def _manager():
     """Diskcache by default (a fixed, shared folder, so every gunicorn worker sees every job);
     Celery on Redis when REDIS_URL is set."""
     url = os.environ.get("REDIS_URL")
     if url:
-        from dash import CeleryManager
-
-        return CeleryManager(_celery(url))
+        return _CeleryManager(_celery(url))
     folder = os.environ.get("WGC_CACHE_DIR", os.path.join(os.getcwd(), ".cache", "wgc"))
     return DiskcacheManager(diskcache.Cache(os.path.join(folder, "background")))
 
