@@ -15,8 +15,19 @@ from pages import _ids
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
                 meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
 server = app.server
-# after the pages are imported: None unless REDIS_URL is set (pages/sweep.py)
-from pages.sweep import celery_app  # noqa: E402
+
+
+def __getattr__(name):
+    """``app.celery_app``, the Celery app of the sweep jobs (``celery -A app:celery_app
+    worker``): it exists only with REDIS_URL set; without it the jobs run in Diskcache."""
+    if name == "celery_app":
+        from pages.sweep import celery_app
+
+        if celery_app is None:
+            raise RuntimeError("app.celery_app needs REDIS_URL (e.g. redis://127.0.0.1:6379/0) "
+                               "in the environment, the same for the workers and the web app")
+        return celery_app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @server.route("/healthz")

@@ -1,9 +1,13 @@
+import os
+
 import numpy as np
 import pytest
 
 pytest.importorskip("dash")
 
-import app  # noqa: E402,F401  (registers the pages)
+import dash  # noqa: E402
+
+import app  # noqa: E402  (registers the pages)
 from pages import sweep as page  # noqa: E402
 from wgc import QuarterCar  # noqa: E402
 from wgc.sweep import sweep  # noqa: E402
@@ -36,3 +40,10 @@ def test_gaps_are_shown_with_their_reason():
 def test_bad_input_is_a_message(args, name):
     status, interval, fig = page.run_sweep(lambda _: None, *args)
     assert status.startswith("Cannot sweep") and name in status
+
+
+@pytest.mark.skipif("REDIS_URL" in os.environ, reason="the Diskcache path needs REDIS_URL unset")
+def test_without_redis_url_the_jobs_run_in_diskcache_and_a_worker_is_told_why():
+    assert isinstance(page.MANAGER, dash.DiskcacheManager) and page.celery_app is None
+    with pytest.raises(RuntimeError, match="REDIS_URL"):
+        app.celery_app  # what `celery -A app:celery_app worker` looks up
