@@ -1,7 +1,8 @@
 """The WGC dashboard: the Dash shell. The pages live in pages/, the numbers in wgc/.
 
 Serve with ``python app.py`` (HOST, PORT from the environment, DEBUG=1 for debug mode) or,
-in production, ``gunicorn app:server``.
+in production, ``gunicorn app:server``. With REDIS_URL set, the delay sweeps run on Celery
+workers started as ``celery -A app:celery_app worker`` (same code, same REDIS_URL).
 """
 
 import os
@@ -14,6 +15,19 @@ from pages import _ids
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
                 meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
 server = app.server
+
+
+def __getattr__(name):
+    """``app.celery_app``, the Celery app of the sweep jobs (``celery -A app:celery_app
+    worker``): it exists only with REDIS_URL set; without it the jobs run in Diskcache."""
+    if name == "celery_app":
+        from pages.sweep import celery_app
+
+        if celery_app is None:
+            raise RuntimeError("app.celery_app needs REDIS_URL (e.g. redis://127.0.0.1:6379/0) "
+                               "in the environment, the same for the workers and the web app")
+        return celery_app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @server.route("/healthz")
