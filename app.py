@@ -60,6 +60,13 @@ app.clientside_callback(
     Input(_ids.LAST_QUERY, "data"),
 )
 
+# the sweep studies the design page's current car and delay (its layout reads the query)
+app.clientside_callback(
+    "function (query) { return '/sweep' + (query || ''); }",
+    Output(_ids.NAV_SWEEP, "href"),
+    Input(_ids.LAST_QUERY, "data"),
+)
+
 if __name__ == "__main__":
     app.run(host=os.environ.get("HOST", "127.0.0.1"), port=int(os.environ.get("PORT", "8050")),
             debug=os.environ.get("DEBUG", "") == "1")

@@ -1,7 +1,7 @@
 """Component ids of the app, defined once and used by the pages and the tests."""
 
 __all__ = [
-    "NAV", "NAV_DESIGN", "NAV_METHOD", "NAV_LINK", "FIELD", "FIELD_ERROR", "FIELD_HINT", "CENTER", "ROAD", "PRESET", "GAIN", "GAIN_APPLY", "GAIN_ERROR",
+    "NAV", "NAV_DESIGN", "NAV_METHOD", "NAV_SWEEP", "NAV_LINK", "FIELD", "FIELD_ERROR", "FIELD_HINT", "CENTER", "ROAD", "PRESET", "GAIN", "GAIN_APPLY", "GAIN_ERROR",
     "BACK_TO_WGC", "URL", "SELECTION", "DRAWN", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
     "PSD_GRAPH", "RMS_TABLE", "READOUT", "BANNER", "DESIGN_ERROR", "DOWNLOAD_DESIGN",
     "DOWNLOAD_BOUNDARY", "DOWNLOAD_SIMULATION", "DOWNLOAD", "LAST_QUERY", "METHOD_TABLE",
@@ -14,7 +14,8 @@ NAV = "nav"
 NAV_DESIGN = "nav-design"
 NAV_METHOD = "nav-method"
 #: the navigation link of each page, by path
-NAV_LINK = {"/": NAV_DESIGN, "/method": NAV_METHOD}
+NAV_SWEEP = "nav-sweep"
+NAV_LINK = {"/": NAV_DESIGN, "/method": NAV_METHOD, "/sweep": NAV_SWEEP}
 #: the design page's last query string, kept across page changes (app-wide store)
 LAST_QUERY = "last-query"
 

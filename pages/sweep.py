@@ -74,6 +74,16 @@ def _field(label, ident, value, **kw):
                       className="field")
 
 
+def _design_tau(text) -> float:
+    """The design page's tau from the link; its default when absent or not a number (the
+    sweep then says what is wrong when run)."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        return 0.1
+    return value if value == value else 0.1
+
+
 def layout(**query):
     """The model comes from the design page's link (``?m1=..&tau=..``); defaults otherwise."""
     model = {k: query.get(k) for k in MODEL_KEYS if query.get(k) not in (None, "")}
@@ -88,7 +98,7 @@ def layout(**query):
             _field("tau min (s)", IDS["tau-min"], 0.0, type="number", min=0, step=0.01),
             _field("tau max (s)", IDS["tau-max"], 0.3, type="number", min=0, step=0.01),
             _field("steps", IDS["steps"], 31, type="number", min=1, max=MAX_SWEEP_STEPS, step=1),
-            _field("design tau (s)", IDS["design-tau"], float(query.get("tau", 0.1) or 0.1),
+            _field("design tau (s)", IDS["design-tau"], _design_tau(query.get("tau")),
                    type="number", min=0, step=0.01),
             html.Label([html.Span("centre"), dcc.Dropdown(
                 id=IDS["center"], options=[{"label": v, "value": k} for k, v in CENTER_RULES.items()],
@@ -110,7 +120,7 @@ def layout(**query):
 def run_sweep(set_progress, model, tau_min, tau_max, steps, design_tau, center, road, speed):
     """Inputs to outputs; bad input is a message, never an exception."""
     try:
-        car = QuarterCar(**{k: float(v) for k, v in (model or {}).items()})
+        car = QuarterCar(**dict(model or {}))  # names the field of a bad value
         for name, value in (("tau_min", tau_min), ("tau_max", tau_max), ("steps", steps),
                             ("design_tau", design_tau), ("speed_mps", speed)):
             if value is None:

@@ -47,3 +47,30 @@ def test_without_redis_url_the_jobs_run_in_diskcache_and_a_worker_is_told_why():
     assert isinstance(page.MANAGER, dash.DiskcacheManager) and page.celery_app is None
     with pytest.raises(RuntimeError, match="REDIS_URL"):
         app.celery_app  # what `celery -A app:celery_app worker` looks up
+
+
+def test_layout_takes_the_design_pages_car_and_tau_from_the_link():
+    from dash import dcc
+
+    page_layout = page.layout(m1="400", k2="180000", tau="0.12", center="printed")
+    store = [c for c in _walk(page_layout) if isinstance(c, dcc.Store)][0]
+    assert store.data == {"m1": "400", "k2": "180000"}
+    tau_input = [c for c in _walk(page_layout) if getattr(c, "id", None) == page.IDS["design-tau"]][0]
+    assert tau_input.value == 0.12
+    bad = page.layout(tau="abc")
+    assert [c for c in _walk(bad) if getattr(c, "id", None) == page.IDS["design-tau"]][0].value == 0.1
+
+
+def test_a_bad_value_from_the_link_is_named():
+    status, _, _ = page.run_sweep(lambda _: None, {"k1": "abc"}, 0, 0.3, 3, 0.1, "eq12", "C", 30)
+    assert status.startswith("Cannot sweep") and "k1" in status
+
+
+def _walk(component):
+    yield component
+    children = getattr(component, "children", None)
+    if isinstance(children, (list, tuple)):
+        for child in children:
+            yield from _walk(child)
+    elif children is not None and hasattr(children, "children"):
+        yield from _walk(children)
