@@ -13,6 +13,7 @@ and the simulation, are cached here on their frozen arguments.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -21,6 +22,7 @@ import numpy as np
 import wgc
 import wgc.design
 import wgc.loop
+import wgc.optimize
 import wgc.road
 import wgc.simulate
 import wgc.stability
@@ -30,6 +32,7 @@ from ._state import DEFAULT_STATE, STAGE_GAINS, Inputs, parse, to_query
 __all__ = [
     "StageView", "Result", "compute", "full_update", "DISPLAY_POINTS", "PSD_MAX_HZ",
     "display_series", "psd_curves", "road_height", "clear_caches",
+    "optimum_key", "optimum_data", "optimise", "matching_optimum", "optimum_marks", "comparison",
 ]
 
 #: samples per drawn time series (the simulation itself runs at 1 kHz)
@@ -265,23 +268,29 @@ def _cut_index(simulation):
 
 
 # -- one full update ---------------------------------------------------------------------------
-def drawn_keys(result) -> dict:
+def drawn_keys(result, marks: dict | None = None) -> dict:
     """What each plane figure was drawn from: equal keys, equal figures but the selected
-    point (so a click can send a ``dash.Patch`` instead of the figure)."""
+    point (so a click can send a ``dash.Patch`` instead of the figure). ``marks``: the
+    optimum drawn on each plane (:func:`optimum_marks`)."""
     key = _design_key(result.inputs)
-    return {"pd": repr(key),
-            "pi": repr((key, result.pd.selected)) if result.pi is not None else None}
+    marks = marks or {}
+    return {"pd": repr((key, marks.get("pd"))),
+            "pi": (repr((key, result.pd.selected, marks.get("pi")))
+                   if result.pi is not None else None)}
 
 
-def full_update(state: dict, drawn: dict | None = None) -> dict:
+def full_update(state: dict, drawn: dict | None = None, optimum: dict | None = None) -> dict:
     """Everything the design page's main callback returns for ``state``, by output name:
     ``errors`` ({field: message}; when not empty every other key is absent, so the page
     keeps its last good results), ``notes`` ({field: message} that do not stop the design,
     e.g. a tau the simulation cannot delay exactly), ``query``, ``drawn`` (:func:`drawn_keys`), ``pd_figure``, ``pi_figure``, ``time_figure``,
-    ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``.
+    ``psd_figure``, ``rms_table``, ``readout``, ``banner``, ``hints``, ``shown_gains``,
+    ``optimum`` (``optimum`` if it was computed for these inputs, else None).
 
     ``drawn``: the keys the browser's plane figures were drawn from (``None``: nothing
-    drawn yet); a plane whose key is unchanged gets a ``dash.Patch`` of its selected point."""
+    drawn yet); a plane whose key is unchanged gets a ``dash.Patch`` of its selected point.
+    ``optimum``: the stored optimum (:func:`optimum_data`), marked on the planes when it
+    belongs to these inputs."""
     from . import _figures, _panels
 
     result, errors = compute(state)
@@ -292,14 +301,15 @@ def full_update(state: dict, drawn: dict | None = None) -> dict:
                                           else "there are no PI gains for these PD gains"))
     show_active = (result.stable and sim is not None and bool(sim.stable)
                    and sim.active is not None)
-    keys, drawn = drawn_keys(result), drawn or {}
+    marks = optimum_marks(result, optimum)
+    keys, drawn = drawn_keys(result, marks), drawn or {}
 
     def plane(name, view, title):
         if view is None:
             return _figures.empty_plane(result.pi_error)
         if keys[name] is not None and keys[name] == drawn.get(name):
-            return _figures.selected_patch(view)
-        return _figures.plane_figure(view, title=title)
+            return _figures.selected_patch(view, optimum=marks[name])
+        return _figures.plane_figure(view, title=title, optimum=marks[name])
 
     return {
         "errors": {},
@@ -318,7 +328,97 @@ def full_update(state: dict, drawn: dict | None = None) -> dict:
         "banner": _panels.banner(result),
         "hints": _panels.omega_hints(result),
         "shown_gains": _panels.shown_gains(result),
+        "optimum": matching_optimum(result.inputs, optimum),
     }
+
+
+# -- the optimum and the candidates (issue 8) -------------------------------------------------
+def optimum_key(inputs: Inputs) -> dict:
+    """What an optimum depends on, JSON-safe: the car, tau, the road class and the speed.
+    Not the grids nor the centre rule: the search starts from the two-stage eq. 12 design
+    on the core's default grids and holds its kf."""
+    return {**dataclasses.asdict(inputs.car), "tau": inputs.tau, "road": inputs.road,
+            "speed_mps": inputs.speed_mps}
+
+
+def optimum_data(optimum, inputs: Inputs) -> dict:
+    """The JSON-safe store of a ``wgc.optimize.Optimum``: the gains, the key numbers and
+    the inputs it was computed for (:func:`optimum_key`)."""
+    return {"inputs": optimum_key(inputs),
+            **{name: float(g) for name, g in zip(wgc.optimize.GAIN_NAMES, optimum.gains)},
+            "stable": bool(optimum.stable), "spectral_abscissa": float(optimum.spectral_abscissa),
+            "feasible": bool(optimum.feasible), "sigma_min": float(optimum.sigma_min),
+            "improvement_pct": optimum.improvement_pct,
+            "start_improvement_pct": optimum.start_improvement_pct,
+            "iterations": int(optimum.iterations), "evaluations": int(optimum.evaluations),
+            "seconds": float(optimum.seconds)}
+
+
+def optimise(state: dict, *, maxiter: int = 100, progress=None) -> tuple[dict | None, dict]:
+    """``(optimum_data, {})`` of ``wgc.optimize.optimize`` for the car, tau and road of
+    ``state``, or ``(None, {field: message})``. ``progress(generation, best_value)`` as in
+    the core. No verifying simulation: selecting the optimum simulates it like any point."""
+    inputs, errors = parse(state)
+    if errors:
+        return None, errors
+    try:
+        optimum = wgc.optimize.optimize(inputs.car, tau=inputs.tau, road_class=inputs.road,
+                                        speed_mps=inputs.speed_mps, maxiter=maxiter,
+                                        verify=False, progress=progress)
+    except ValueError as exc:  # e.g. no WGC design to start from
+        return None, {_field_of(exc): _message(exc)}
+    return optimum_data(optimum, inputs), {}
+
+
+def matching_optimum(inputs: Inputs, optimum: dict | None) -> dict | None:
+    """``optimum`` if it was computed for ``inputs`` (a changed model makes it stale)."""
+    if not optimum or optimum.get("inputs") != optimum_key(inputs):
+        return None
+    return optimum
+
+
+def optimum_marks(result: Result, optimum: dict | None) -> dict:
+    """Where the optimum is drawn: ``{"pd": (kf, kd) | None, "pi": (kp, ki) | None}``. The
+    PI plane depends on the PD gains, so it shows the optimum only while they are the
+    optimum's."""
+    shown = matching_optimum(result.inputs, optimum)
+    if shown is None:
+        return {"pd": None, "pi": None}
+    pd = (shown["kf"], shown["kd"])
+    on_pi = result.pi is not None and tuple(map(float, result.pd.selected)) == pd
+    return {"pd": pd, "pi": (shown["kp"], shown["ki"]) if on_pi else None}
+
+
+def comparison(state: dict, optimum: dict | None = None, *,
+               fastest: bool = False) -> tuple[list[dict] | None, dict]:
+    """``(rows, {})``: ``wgc.optimize.compare`` for the inputs of ``state`` (the centres,
+    the fastest decay when ``fastest``, the optimum when it belongs to these inputs, and
+    the selected gains as ``"user"``), or ``(None, {field: message})``. Without PI gains
+    the user row holds no gains."""
+    result, errors = compute(state)
+    if errors:
+        return None, errors
+    inputs = result.inputs
+    common = dict(tau=inputs.tau, road_class=inputs.road, speed_mps=inputs.speed_mps)
+    try:
+        rows = wgc.optimize.compare(inputs.car, **common, fastest=fastest)
+        shown = matching_optimum(inputs, optimum)
+        extra = [("optimum", shown and tuple(shown[n] for n in wgc.optimize.GAIN_NAMES)),
+                 ("user", result.gains)]
+        for name, gains in extra:
+            if gains is None:
+                if name == "user":
+                    rows.append({"name": name, "label": wgc.optimize.CANDIDATES[name],
+                                 **dict.fromkeys(wgc.optimize.GAIN_NAMES), "stable": None,
+                                 "spectral_abscissa": None, "improvement_pct": None,
+                                 "rms": None})
+                continue
+            # compare's "user" row is the one row it computes for given gains
+            row = wgc.optimize.compare(inputs.car, **common, user=gains, fastest=False)[-1]
+            rows.append({**row, "name": name, "label": wgc.optimize.CANDIDATES[name]})
+    except ValueError as exc:
+        return None, {_field_of(exc): _message(exc)}
+    return rows, {}
 
 
 # -- the method page's numbers -----------------------------------------------------------------

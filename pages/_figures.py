@@ -15,8 +15,8 @@ import numpy as np
 import plotly.graph_objects as go
 
 __all__ = ["PASSIVE", "ACTIVE", "plane_figure", "selected_trace", "selected_patch",
-           "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
-           "CENTRE_STYLE"]
+           "optimum_trace", "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
+           "CENTRE_STYLE", "OPTIMUM_STYLE"]
 
 PASSIVE = dict(color="#9a9a9a", width=3.0)           # light grey, wide, drawn below
 PASSIVE_PSD = dict(color="#6e6e6e", width=2.2, dash="dash")
@@ -35,7 +35,9 @@ CENTRE_STYLE = {
     "centroid": ("square", "#009e73", "area centroid"),
     "stable-centroid": ("triangle-up", "#56b4e9", "stable-set centroid"),
 }
-SOURCE_LABEL = {"wgc": "centre", "clicked": "clicked", "typed": "typed"}
+#: marker of the optimum (wgc.optimize): (symbol, colour, legend label)
+OPTIMUM_STYLE = ("hexagram", "#d55e00", "optimum")
+SOURCE_LABEL = {"wgc": "centre", "clicked": "clicked", "typed": "typed", "optimum": "optimum"}
 FONT = dict(size=15, family="system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif")
 _AXIS = dict(gridcolor="#e5e5e5", linecolor="#444444", showline=True, ticks="outside",
              zeroline=False, automargin=True)
@@ -89,13 +91,26 @@ def _shown_centres(view) -> list[str]:
             if gains is not None and rule in view.centre_verdicts]
 
 
-def selected_patch(view):
+def optimum_trace(view, point: tuple[float, float]) -> dict:
+    """The optimum's marker (drawn just below the selected point)."""
+    x_name, y_name = view.stage.names
+    symbol, colour, label = OPTIMUM_STYLE
+    return dict(
+        type="scatter", x=[float(point[0])], y=[float(point[1])], mode="markers", name=label,
+        marker=dict(symbol=symbol, size=20, color=colour, line=dict(color="#000000", width=1.5)),
+        hovertemplate=(f"optimum (least RMS body acceleration)<br>{x_name} = %{{x:.6g}}<br>"
+                       f"{y_name} = %{{y:.6g}}<extra>“Use the optimum” selects it</extra>"))
+
+
+def selected_patch(view, *, optimum: tuple[float, float] | None = None):
     """A ``dash.Patch`` that moves the selected point of a plane figure already drawn for
-    the same stage (same traces): a few hundred bytes instead of the whole figure."""
+    the same stage and ``optimum`` (same traces): a few hundred bytes instead of the whole
+    figure."""
     from dash import Patch
 
     patch = Patch()
-    patch["data"][_FIXED_TRACES + len(_shown_centres(view))] = selected_trace(view)
+    index = _FIXED_TRACES + len(_shown_centres(view)) + (optimum is not None)
+    patch["data"][index] = selected_trace(view)
     return patch
 
 
@@ -103,11 +118,12 @@ def selected_patch(view):
 _FIXED_TRACES = 5
 
 
-def plane_figure(view, *, title: str) -> go.Figure:
+def plane_figure(view, *, title: str, optimum: tuple[float, float] | None = None) -> go.Figure:
     """A gain plane: the exact stable set (heatmap of right-half-plane root counts, which
     also makes every point of the plane clickable), the boundary locus up to omega_max,
     the closing segment on the real-root line, the higher-frequency branches, the centres
-    (open symbols when not stabilising) and the selected point (last trace).
+    (open symbols when not stabilising), the optimum when given (this plane's pair of its
+    gains) and the selected point (last trace).
 
     ``view`` is a ``_compute.StageView``."""
     stage, smap = view.stage, view.map
@@ -155,6 +171,8 @@ def plane_figure(view, *, title: str) -> go.Figure:
             marker=dict(symbol=symbol if stable else symbol + "-open", color=colour,
                         size=20 if chosen else 14, line=dict(color="#000000", width=1.5)),
             hovertemplate=f"{name}<br>{x_name} = %{{x:.6g}}<br>{y_name} = %{{y:.6g}}<extra></extra>"))
+    if optimum is not None:
+        data.append(optimum_trace(view, optimum))
     data.append(selected_trace(view))
     line = (dict(type="line", x0=stage.real_root_value, x1=stage.real_root_value, xref="x",
                  y0=0, y1=1, yref="paper", line=REAL_ROOT, layer="above") if vertical else

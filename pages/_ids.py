@@ -5,7 +5,8 @@ __all__ = [
     "BACK_TO_WGC", "URL", "SELECTION", "DRAWN", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
     "PSD_GRAPH", "RMS_TABLE", "READOUT", "BANNER", "DESIGN_ERROR", "DOWNLOAD_DESIGN",
     "DOWNLOAD_BOUNDARY", "DOWNLOAD_SIMULATION", "DOWNLOAD", "LAST_QUERY", "METHOD_TABLE",
-    "METHOD_EQUATIONS",
+    "METHOD_EQUATIONS", "OPTIMISE", "OPTIMISE_CANCEL", "OPTIMISE_PROGRESS", "OPTIMISE_STATUS",
+    "OPTIMUM", "OPTIMUM_NOTE", "USE_OPTIMUM", "COMPARE", "COMPARE_FASTEST", "COMPARE_TABLE",
 ]
 
 # -- app shell (app.py) -----------------------------------------------------------------------
@@ -58,6 +59,21 @@ DOWNLOAD_DESIGN = "download-design-button"
 DOWNLOAD_BOUNDARY = "download-boundary-button"
 DOWNLOAD_SIMULATION = "download-simulation-button"
 DOWNLOAD = "download"
+
+# -- design page: the optimum and the comparison of candidates (issue 8) ----------------------
+OPTIMISE = "optimise-button"
+OPTIMISE_CANCEL = "optimise-cancel"
+OPTIMISE_PROGRESS = "optimise-progress"
+#: the optimiser's last message (how long it took, or why it could not run)
+OPTIMISE_STATUS = "optimise-status"
+#: the last optimum: ``_compute.optimum_data`` (gains, key numbers and the inputs it is for)
+OPTIMUM = "optimum"
+#: what the page shows of the stored optimum (or that it belongs to other inputs)
+OPTIMUM_NOTE = "optimum-note"
+USE_OPTIMUM = "use-optimum"
+COMPARE = "compare-button"
+COMPARE_FASTEST = "compare-fastest"
+COMPARE_TABLE = "compare-table"
 
 # -- method page ------------------------------------------------------------------------------
 METHOD_EQUATIONS = "method-equations"

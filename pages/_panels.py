@@ -9,7 +9,7 @@ from ._figures import CENTRE_STYLE
 from ._state import format_gain
 
 __all__ = ["rms_table", "readout", "banner", "omega_hints", "shown_gains", "verdict_text",
-           "RMS_ROWS"]
+           "RMS_ROWS", "optimum_note", "comparison_table", "COMPARED_OUTPUTS"]
 
 #: (output, label, unit, factor to that unit) of the RMS table
 RMS_ROWS = (
@@ -19,7 +19,8 @@ RMS_ROWS = (
     ("tire_deflection", "tire z2 - h", "mm", 1e3),
     ("actuator_force", "actuator fu", "N", 1.0),
 )
-SOURCE_TEXT = {"clicked": "clicked on the plane", "typed": "typed"}
+SOURCE_TEXT = {"clicked": "clicked on the plane", "typed": "typed",
+               "optimum": "the optimum (least RMS body acceleration)"}
 
 
 def verdict_text(report) -> str:
@@ -145,3 +146,74 @@ def shown_gains(result) -> dict:
     values = result.gains if result.gains is not None else (*result.pd.selected, None, None)
     return {name: ("" if v is None else format_gain(v))
             for name, v in zip(("kf", "kd", "kp", "ki"), values)}
+
+
+# -- the optimum and the candidates (issue 8) -------------------------------------------------
+def _percent(improvement: dict | None, name: str) -> str:
+    value = (improvement or {}).get(name)
+    return "-" if value is None else f"{value:+.1f} %"
+
+
+def optimum_note(shown: dict | None, stored: dict | None):
+    """What the page says about the optimum: its gains and key numbers when ``shown`` (it
+    belongs to the inputs on screen), that it is stale when only ``stored``, else how to
+    get one."""
+    if shown is None:
+        if stored:
+            return html.P("The last optimum was computed for other inputs (model, tau or "
+                          "road): press “Optimise” again.", className="verdict-bad")
+        return html.P("“Optimise” searches the gains of least RMS body acceleration in the "
+                      "exact stable set (kf held at the WGC's: the loop sees kf + kp only).",
+                      className="note")
+    gains = ", ".join(f"{name} = {format_gain(shown[name])}" for name in ("kf", "kd", "kp", "ki"))
+    if not shown["stable"]:
+        return html.P(f"The optimiser found no stabilising gains ({gains}).",
+                      className="verdict-bad")
+    start = _percent(shown.get("start_improvement_pct"), "body_acceleration")
+    limits = ("every constraint met" if shown["feasible"] else
+              "NOT every constraint met (the least infeasible point)")
+    return html.P([
+        html.B("Optimum: "), f"{gains}; spectral abscissa {shown['spectral_abscissa']:.4g} 1/s "
+        f"(limit {-shown['sigma_min']:g}); body acceleration better by "
+        f"{_percent(shown['improvement_pct'], 'body_acceleration')} (WGC: {start}); {limits}. "
+        f"{shown['iterations']} iterations, {shown['evaluations']} evaluations, "
+        f"{shown['seconds']:.1f} s."], id="optimum-summary")
+
+
+#: the outputs whose improvement the comparison lists (``wgc.simulate.IMPROVED_OUTPUTS``)
+COMPARED_OUTPUTS = RMS_ROWS[:4]
+#: short names of the candidates (the core's labels go into the tooltips)
+_CANDIDATE_TEXT = {**{rule: style[2] for rule, style in CENTRE_STYLE.items()},
+                   "fastest-decay": "fastest decay", "optimum": "optimum",
+                   "user": "your gains"}
+
+
+def comparison_table(rows: list[dict], *, caption: str = ""):
+    """One row per candidate of ``_compute.comparison``: the four gains, stability, the
+    spectral abscissa and the improvement of each plant output; a candidate that does not
+    stabilise says so instead of numbers."""
+    header = html.Tr([html.Th("candidate"), *[html.Th(n) for n in ("kf", "kd", "kp", "ki")],
+                      html.Th("stable"), html.Th("spectral abscissa [1/s]"),
+                      *[html.Th(f"{label} better by") for _, label, _, _ in COMPARED_OUTPUTS]])
+    body = [header]
+    spread = 1 + len(COMPARED_OUTPUTS)
+    for row in rows:
+        name = row["name"]
+        cells = [html.Td(_CANDIDATE_TEXT.get(name, name), title=row["label"])]
+        if row["kf"] is None:
+            why = "no PI gains for these PD gains" if name == "user" else "cannot be formed"
+            cells += [html.Td("-") for _ in range(4)]
+            cells.append(html.Td(why, colSpan=1 + spread, className="verdict-bad"))
+        else:
+            cells += [html.Td(format_gain(row[n])) for n in ("kf", "kd", "kp", "ki")]
+            if row["stable"]:
+                cells += [html.Td("✔ yes", className="verdict-ok"),
+                          html.Td(f"{row['spectral_abscissa']:.4g}")]
+                cells += [html.Td(_percent(row["improvement_pct"], output))
+                          for output, _, _, _ in COMPARED_OUTPUTS]
+            else:
+                cells += [html.Td("✘ no", className="verdict-bad"),
+                          html.Td("not stabilising", colSpan=spread, className="verdict-bad")]
+        body.append(html.Tr(cells, id=f"compare-{name}"))
+    return html.Div([html.Table(body, className="compare-table candidates-table"),
+                     html.P(caption, className="note") if caption else None])

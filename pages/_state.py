@@ -4,8 +4,8 @@ A *state* is a plain dict, JSON-safe, that holds exactly what the user entered:
 
 - one raw string per numeric field (``NUMERIC_FIELDS``), the centre rule and the road class;
 - ``"pd"`` and ``"pi"``: the selected gains of each stage, ``None`` while they follow the
-  centre of the region (the WGC), else ``{"kf": .., "kd": .., "source": "clicked"|"typed"}``
-  (``kp``, ``ki`` for the PI stage).
+  centre of the region (the WGC), else ``{"kf": .., "kd": .., "source": ..}`` (``kp``,
+  ``ki`` for the PI stage) with a source of :data:`SOURCES`.
 
 :func:`to_query` and :func:`from_query` are the one pair that maps a state to the URL and
 back; :func:`parse` turns a state into the frozen :class:`Inputs` the computation is cached
@@ -64,8 +64,9 @@ _AUTO = ("pd_omega_max", "pi_omega_max")
 ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 #: gain names of each stage (horizontal, vertical axis of its plane)
 STAGE_GAINS = {"pd": ("kf", "kd"), "pi": ("kp", "ki")}
-#: where selected gains can come from besides the centre
-SOURCES = ("clicked", "typed")
+#: where selected gains can come from besides the centre ("optimum": "use the optimum",
+#: which sets both pairs)
+SOURCES = ("clicked", "typed", "optimum")
 #: largest |gain| the page accepts (the designs here are O(1e4); beyond this the
 #: characteristic equation's coefficients leave the floating-point range)
 MAX_GAIN = 1e12

@@ -1,20 +1,26 @@
 """Design page ("/"): inputs, the PD and PI gain planes, the readout and the live panels.
 
 Two callbacks carry the page: :func:`sync_inputs` turns an event (URL, preset, a click on
-a plane, typed gains, "back to WGC") into new input values and a new gain selection, and
-:func:`refresh` turns inputs and selection into every output through
-``_compute.full_update``. Both are thin; the logic they call is importable and tested.
+a plane, typed gains, "back to WGC", "use the optimum") into new input values and a new
+gain selection, and :func:`refresh` turns inputs, selection and the stored optimum into
+every output through ``_compute.full_update``. Two more run on demand: the optimiser (a
+background job with progress and cancel, :func:`optimise_job`) and the comparison of the
+candidates (:func:`comparison_for`). All are thin; the logic they call is importable and
+tested.
 """
 
 from __future__ import annotations
 
+import os
+
 import dash
 from dash import Input, Output, State, ctx, dcc, html, no_update
 
-from . import _exports, _ids
-from ._compute import compute, full_update
+from . import _exports, _ids, _panels
+from ._background import MANAGER
+from ._compute import comparison, compute, full_update, matching_optimum, optimise
 from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
-                     check_gain, clicked_gains, from_query, set_gains)
+                     check_gain, clicked_gains, from_query, parse, set_gains)
 
 dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
 
@@ -23,6 +29,10 @@ GAIN_NAMES = ("kf", "kd", "kp", "ki")
 GRAPH_CONFIG = {"displaylogo": False, "scrollZoom": False,
                 "toImageButtonOptions": {"format": "png", "scale": 2}}
 _FIELD_ID = {**_ids.FIELD, "center": _ids.CENTER, "road": _ids.ROAD}
+#: generations of the page's optimiser (the core's default); the environment variable
+#: lowers it, e.g. for the browser test
+MAXITER_ENV = "WGC_OPTIMIZE_MAXITER"
+DEFAULT_MAXITER = 100
 
 
 # -- layout ------------------------------------------------------------------------------------
@@ -93,6 +103,36 @@ def _gains_panel():
     ], className="gains-panel")
 
 
+def _optimum_panel():
+    return html.Div([
+        html.H2("Optimum"),
+        html.Div([html.Button("Optimise", id=_ids.OPTIMISE, className="button",
+                              title="Least RMS body acceleration inside the exact stable set "
+                                    "(every root Re s <= -0.5, rattle space no worse than "
+                                    "passive), for the car, tau and road on the left"),
+                  html.Button("Cancel", id=_ids.OPTIMISE_CANCEL, className="button",
+                              disabled=True),
+                  html.Button("Use the optimum", id=_ids.USE_OPTIMUM, className="button",
+                              disabled=True)], className="gain-buttons"),
+        html.Progress(id=_ids.OPTIMISE_PROGRESS, value="0", max="1",
+                      className="optimum-progress"),
+        html.Div(id=_ids.OPTIMISE_STATUS, role="status"),
+        html.Div(id=_ids.OPTIMUM_NOTE),
+    ], className="optimum-panel")
+
+
+def _candidates_panel():
+    return html.Div([
+        html.H2("Candidates compared"),
+        html.Div([html.Button("Compare candidates", id=_ids.COMPARE, className="button"),
+                  dcc.Checklist(id=_ids.COMPARE_FASTEST, value=["fastest"], inline=True,
+                                options=[{"label": " include the fastest decay (a local "
+                                                   "search, about a second)",
+                                          "value": "fastest"}])]),
+        dcc.Loading(html.Div(id=_ids.COMPARE_TABLE, className="candidates"), type="dot"),
+    ])
+
+
 def _graph(graph_id, height):
     return dcc.Graph(id=graph_id, config=GRAPH_CONFIG, style={"height": f"{height}px"},
                      figure={"layout": {"height": height}})
@@ -106,6 +146,7 @@ def layout(**query):
         dcc.Store(id=_ids.SELECTION, data={"pd": state["pd"], "pi": state["pi"]}),
         dcc.Store(id=_ids.SHOWN_GAINS, data={}),
         dcc.Store(id=_ids.DRAWN, data=None),
+        dcc.Store(id=_ids.OPTIMUM, data=None),
         dcc.Download(id=_ids.DOWNLOAD),
         html.Div(id=_ids.BANNER, className="banner", role="alert"),
         html.Div(id=_ids.DESIGN_ERROR, className="design-error", role="alert"),
@@ -120,11 +161,13 @@ def layout(**query):
                        "and the readout's verdict is exact at the selected point.",
                        className="note"),
                 _gains_panel(),
+                _optimum_panel(),
                 html.H2("Road response: passive vs. active"),
                 _graph(_ids.TIME_GRAPH, 620),
                 html.Div([_graph(_ids.PSD_GRAPH, 420),
                           html.Div([html.H3("RMS values"), html.Div(id=_ids.RMS_TABLE)],
                                    className="rms-panel")], className="psd-rms"),
+                _candidates_panel(),
             ], className="results-panel"),
         ], className="design-grid"),
     ], className="design-page")
@@ -132,7 +175,7 @@ def layout(**query):
 
 # -- event -> new state (pure, tested directly) -----------------------------------------------
 def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click=None,
-               pi_click=None, typed=None, shown=None) -> tuple[dict, str]:
+               pi_click=None, typed=None, shown=None, optimum=None) -> tuple[dict, str]:
     """The state after ``trigger`` (a component id) and a message for the gain inputs.
 
     A URL that equals ``last_query`` (what :func:`refresh` last wrote) is the echo of our
@@ -146,6 +189,8 @@ def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click
         return dict(DEFAULT_STATE), ""
     if trigger == _ids.BACK_TO_WGC:
         return {**current, "pd": None, "pi": None}, ""
+    if trigger == _ids.USE_OPTIMUM:
+        return _optimum_state(current, optimum)
     for graph, stage, click in ((_ids.PD_GRAPH, "pd", pd_click), (_ids.PI_GRAPH, "pi", pi_click)):
         if trigger == graph:
             point = clicked_gains(click)
@@ -183,6 +228,19 @@ def _typed_state(current: dict, typed: dict, shown: dict) -> tuple[dict, str]:
     return new, ""
 
 
+def _optimum_state(current: dict, optimum: dict | None) -> tuple[dict, str]:
+    """Both gain pairs set to the stored optimum (source "optimum"), if it was computed
+    for the inputs of ``current``."""
+    inputs, _ = parse(current)
+    shown = matching_optimum(inputs, optimum) if inputs is not None else None
+    if shown is None:
+        return current, "No optimum for these inputs: press “Optimise” first."
+    new = dict(current)
+    for stage, names in STAGE_GAINS.items():
+        new[stage] = {**{name: float(shown[name]) for name in names}, "source": "optimum"}
+    return new, ""
+
+
 def _state_of(fields: dict, selection: dict) -> dict:
     return {**fields, "pd": (selection or {}).get("pd"), "pi": (selection or {}).get("pi")}
 
@@ -197,22 +255,24 @@ def _state_of(fields: dict, selection: dict) -> dict:
                 pi_click=Input(_ids.PI_GRAPH, "clickData"),
                 apply=Input(_ids.GAIN_APPLY, "n_clicks"),
                 submits={name: Input(_ids.GAIN[name], "n_submit") for name in GAIN_NAMES},
-                back=Input(_ids.BACK_TO_WGC, "n_clicks")),
+                back=Input(_ids.BACK_TO_WGC, "n_clicks"),
+                use_optimum=Input(_ids.USE_OPTIMUM, "n_clicks")),
     state=dict(fields={name: State(_FIELD_ID[name], "value") for name in STATE_FIELDS},
                selection=State(_ids.SELECTION, "data"),
                typed={name: State(_ids.GAIN[name], "value") for name in GAIN_NAMES},
                shown=State(_ids.SHOWN_GAINS, "data"),
-               last_query=State(_ids.LAST_QUERY, "data")),
+               last_query=State(_ids.LAST_QUERY, "data"),
+               optimum=State(_ids.OPTIMUM, "data")),
     prevent_initial_call=True,
 )
 def sync_inputs(search, preset, pd_click, pi_click, apply, submits, back, fields, selection,
-                typed, shown, last_query=None):
+                typed, shown, last_query=None, use_optimum=None, optimum=None):
     """Event -> input values and gain selection; nothing when the state does not change
     (which ends the loop URL -> inputs -> URL)."""
     current = _state_of(fields, selection)
     new, gain_error = next_state(ctx.triggered_id, current, search=search,
                                  last_query=last_query, pd_click=pd_click, pi_click=pi_click,
-                                 typed=typed, shown=shown)
+                                 typed=typed, shown=shown, optimum=optimum)
     if new == current:
         return dict(fields={name: no_update for name in STATE_FIELDS}, selection=no_update,
                     gain_error=gain_error)
@@ -237,27 +297,32 @@ _MESSAGE_FIELDS = STATE_FIELDS
         search=Output(_ids.URL, "search"),
         last_query=Output(_ids.LAST_QUERY, "data"),
         drawn=Output(_ids.DRAWN, "data"),
+        optimum_note=Output(_ids.OPTIMUM_NOTE, "children"),
+        no_optimum=Output(_ids.USE_OPTIMUM, "disabled"),
     ),
     inputs=dict(fields={name: Input(_FIELD_ID[name], "value") for name in STATE_FIELDS},
-                selection=Input(_ids.SELECTION, "data")),
+                selection=Input(_ids.SELECTION, "data"),
+                optimum=Input(_ids.OPTIMUM, "data")),
     state=dict(search=State(_ids.URL, "search"), drawn=State(_ids.DRAWN, "data")),
 )
-def refresh(fields, selection, search, drawn=None):
-    """Inputs and selection -> every output. Bad inputs: a message next to each bad field,
-    and the last good results stay on screen."""
-    return outputs_for(_state_of(fields, selection), search, drawn)
+def refresh(fields, selection, search, drawn=None, optimum=None):
+    """Inputs, selection and the stored optimum -> every output. Bad inputs: a message next
+    to each bad field, and the last good results stay on screen."""
+    return outputs_for(_state_of(fields, selection), search, drawn, optimum)
 
 
-def outputs_for(state: dict, search, drawn=None) -> dict:
+def outputs_for(state: dict, search, drawn=None, optimum=None) -> dict:
     """The outputs of :func:`refresh` for ``state`` (``search``: the URL's current query;
-    ``drawn``: what the planes on screen were drawn from)."""
-    update = full_update(state, drawn)
+    ``drawn``: what the planes on screen were drawn from; ``optimum``: the stored one,
+    shown only when it belongs to these inputs)."""
+    update = full_update(state, drawn, optimum)
     errors = update["errors"]
     messages = {name: errors.get(name, "") for name in _MESSAGE_FIELDS}
     if errors:
         keep = {key: no_update for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure",
                                            "rms_table", "readout", "banner", "search",
-                                           "last_query", "shown_gains", "drawn")}
+                                           "last_query", "shown_gains", "drawn",
+                                           "optimum_note", "no_optimum")}
         return dict(**keep, errors=messages, design_error=errors.get("design", ""),
                     hints={name: no_update for name in _ids.FIELD_HINT},
                     gains={name: no_update for name in GAIN_NAMES})
@@ -271,6 +336,8 @@ def outputs_for(state: dict, search, drawn=None) -> dict:
         gains=update["shown_gains"], shown_gains=update["shown_gains"],
         search=no_update if same_url else update["query"], last_query=update["query"],
         drawn=update["drawn"],
+        optimum_note=_panels.optimum_note(update["optimum"], optimum),
+        no_optimum=update["optimum"] is None,
     )
 
 
@@ -302,3 +369,85 @@ def download_for(trigger, state: dict):
         return dict(content=_exports.simulation_csv(result), filename="wgc-simulation.csv",
                     type="text/csv")
     return no_update
+
+
+# -- the optimum (a background job) and the comparison of candidates --------------------------
+def _error_text(errors: dict) -> str:
+    return "; ".join(message if name == "design" else f"{name}: {message}"
+                     for name, message in errors.items())
+
+
+def optimise_maxiter() -> int:
+    """Generations of the optimiser: :data:`DEFAULT_MAXITER`, or the environment's
+    :data:`MAXITER_ENV` (a bad value is the core's message, not a crash)."""
+    text = os.environ.get(MAXITER_ENV, "").strip()
+    try:
+        return int(text) if text else DEFAULT_MAXITER
+    except ValueError:
+        return -1  # wgc.optimize names the rule
+
+
+def optimise_job(set_progress, _clicks, *values):
+    """The optimum for the inputs on screen: ``(store data, status)``; bad input keeps the
+    last optimum and says why. ``set_progress((generation, total))`` per generation."""
+    state = _state_of(dict(zip(STATE_FIELDS, values)), None)
+    maxiter = optimise_maxiter()
+    total = str(max(maxiter, 1))
+
+    def progress(generation, _best):
+        set_progress((str(generation), total))
+        return False
+
+    set_progress(("0", total))
+    data, errors = optimise(state, maxiter=maxiter, progress=progress)
+    if errors:
+        return no_update, "Cannot optimise: " + _error_text(errors)
+    set_progress((total, total))
+    return data, (f"Optimised in {data['seconds']:.1f} s "
+                  f"({data['iterations']} iterations, {data['evaluations']} evaluations).")
+
+
+dash.callback(
+    Output(_ids.OPTIMUM, "data"),
+    Output(_ids.OPTIMISE_STATUS, "children"),
+    Input(_ids.OPTIMISE, "n_clicks"),
+    *[State(_FIELD_ID[name], "value") for name in STATE_FIELDS],
+    background=True,
+    manager=MANAGER,
+    interval=250,
+    running=[(Output(_ids.OPTIMISE, "disabled"), True, False),
+             (Output(_ids.OPTIMISE_CANCEL, "disabled"), False, True)],
+    cancel=[Input(_ids.OPTIMISE_CANCEL, "n_clicks")],
+    progress=[Output(_ids.OPTIMISE_PROGRESS, "value"), Output(_ids.OPTIMISE_PROGRESS, "max")],
+    prevent_initial_call=True,
+)(optimise_job)
+
+
+@dash.callback(
+    Output(_ids.COMPARE_TABLE, "children"),
+    Input(_ids.COMPARE, "n_clicks"),
+    State(_ids.COMPARE_FASTEST, "value"),
+    State(_ids.SELECTION, "data"),
+    State(_ids.OPTIMUM, "data"),
+    *[State(_FIELD_ID[name], "value") for name in STATE_FIELDS],
+    prevent_initial_call=True,
+)
+def compare_candidates(_clicks, fastest, selection, optimum, *values):
+    """The comparison table for the inputs and the gains on screen."""
+    return comparison_for(_state_of(dict(zip(STATE_FIELDS, values)), selection), optimum,
+                          fastest=bool(fastest))
+
+
+def comparison_for(state: dict, optimum: dict | None, *, fastest: bool):
+    """Every candidate of ``wgc.optimize.compare`` (the centres, the fastest decay when
+    ``fastest``, the optimum when it belongs to these inputs, the selected gains) as a
+    table; bad input is a message."""
+    rows, errors = comparison(state, optimum, fastest=fastest)
+    if errors:
+        return html.P("Cannot compare: " + _error_text(errors), className="verdict-bad")
+    model = ", ".join(f"{name} = {state[name]}" for name in ("m1", "m2", "k1", "k2", "c1"))
+    caption = (f"For tau = {state['tau']} s, road class {state['road']} at {state['speed']} "
+               f"m/s ({model}). Each centre is the two-stage design with that rule on both "
+               "stages. Improvements are the stationary frequency-domain RMS over the ISO "
+               "band, so they differ a little from the RMS table's time simulation.")
+    return _panels.comparison_table(rows, caption=caption)

@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import os
-
 import dash
-import diskcache
-from dash import DiskcacheManager, Input, Output, State, dcc, html
+from dash import Input, Output, State, dcc, html
 
 from wgc import QuarterCar
 from wgc.centers import CENTER_RULES
@@ -14,6 +11,7 @@ from wgc.limits import MAX_SWEEP_STEPS
 from wgc.road import ROAD_CLASSES
 from wgc.sweep import sweep
 
+from ._background import MANAGER
 from ._sweep_figures import sweep_figure
 
 dash.register_page(__name__, path="/sweep", name="Delay sweep", order=2)
@@ -23,20 +21,6 @@ IDS = {k: PREFIX + k for k in ("tau-min", "tau-max", "steps", "center", "road", 
                                "run", "cancel", "progress", "status", "graph", "interval", "model")}
 
 
-def _manager():
-    """Diskcache by default (a fixed, shared folder, so every gunicorn worker sees every job);
-    Celery on Redis when REDIS_URL is set."""
-    url = os.environ.get("REDIS_URL")
-    if url:
-        from celery import Celery
-        from dash import CeleryManager
-
-        return CeleryManager(Celery(__name__, broker=url, backend=url))
-    folder = os.environ.get("WGC_CACHE_DIR", os.path.join(os.getcwd(), ".cache", "wgc"))
-    return DiskcacheManager(diskcache.Cache(os.path.join(folder, "background")))
-
-
-MANAGER = _manager()
 MODEL_KEYS = ("m1", "m2", "k1", "k2", "c1")
 
 
