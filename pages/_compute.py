@@ -106,7 +106,7 @@ class StageView:
     map: object                   # wgc StabilityMap
     centre_verdicts: dict         # rule -> StabilityReport
     selected: tuple[float, float]
-    source: str                   # "wgc" (the chosen centre), "clicked" or "typed"
+    source: str                   # "wgc" (the chosen centre), "clicked", "typed", "optimum"
     verdict: object               # StabilityReport of the selected point for this stage
 
 
