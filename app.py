@@ -21,7 +21,7 @@ def __getattr__(name):
     """``app.celery_app``, the Celery app of the sweep jobs (``celery -A app:celery_app
     worker``): it exists only with REDIS_URL set; without it the jobs run in Diskcache."""
     if name == "celery_app":
-        from pages.sweep import celery_app
+        from pages._background import celery_app
 
         if celery_app is None:
             raise RuntimeError("app.celery_app needs REDIS_URL (e.g. redis://127.0.0.1:6379/0) "

@@ -44,7 +44,10 @@ def test_bad_input_is_a_message(args, name):
 
 @pytest.mark.skipif("REDIS_URL" in os.environ, reason="the Diskcache path needs REDIS_URL unset")
 def test_without_redis_url_the_jobs_run_in_diskcache_and_a_worker_is_told_why():
-    assert isinstance(page.MANAGER, dash.DiskcacheManager) and page.celery_app is None
+    from pages import _background
+
+    assert page.MANAGER is _background.MANAGER  # one manager for every page's jobs
+    assert isinstance(page.MANAGER, dash.DiskcacheManager) and _background.celery_app is None
     with pytest.raises(RuntimeError, match="REDIS_URL"):
         app.celery_app  # what `celery -A app:celery_app worker` looks up
 
