@@ -50,23 +50,25 @@ def run(repeat: int = 20) -> dict:
     state = dict(DEFAULT_STATE)
     _clear_all()
     _full(state)  # warm-up: imports, first allocations
-    full, payload = [], 0
+    full, full_cpu, payload = [], [], 0
     for _ in range(repeat):
         _clear_all()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         payload = len(_full(state))
         full.append(time.perf_counter() - t0)
+        full_cpu.append(time.thread_time() - c0)
 
     # a click on the PD plane: stage 1 and its map are cached, everything after them is new
     _clear_all()
     first = _compute.full_update(state)
     result, _ = _compute.compute(state)
-    clicks = []
+    clicks, clicks_cpu = [], []
     for kf, kd in _click_points(result, repeat + 1)[1:]:
         clicked = {**state, "pd": {"kf": kf, "kd": kd, "source": "clicked"}, "pi": None}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         _full(clicked, first["drawn"])
         clicks.append(time.perf_counter() - t0)
+        clicks_cpu.append(time.thread_time() - c0)
 
     # the stages of one full recompute from cold caches, in the order the callback runs them
     key = _compute._design_key(_compute.parse(state)[0])
@@ -100,6 +102,9 @@ def run(repeat: int = 20) -> dict:
     out = {
         "full_recompute_ms": _median_ms(full),
         "click_recompute_ms": _median_ms(clicks),
+        # CPU time of the serving thread: what the work costs when the cores are shared
+        "full_recompute_cpu_ms": _median_ms(full_cpu),
+        "click_recompute_cpu_ms": _median_ms(clicks_cpu),
         "payload_bytes": payload,
         "click_payload_bytes": len(_full({**state, "pd": {"kf": 2000.0, "kd": -800.0,
                                                            "source": "clicked"}},
