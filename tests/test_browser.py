@@ -48,16 +48,22 @@ def _type(dash_duo, element_id, text):
     element.send_keys(text, Keys.ENTER)
 
 
-def _click_plane(dash_duo, graph_id, view, x, y):
-    """A real pointer click at data point (x, y) of a plane (TESTING.md: move, pause, click)."""
+def _hover_plane(dash_duo, graph_id, view, x, y):
+    """Move the pointer to data point (x, y) of a plane and pause, so Plotly registers the
+    hover before a click (TESTING.md: move, pause, click)."""
     area = dash_duo.find_element(f"#{graph_id} .nsewdrag")
     x_range, y_range = _cell_range(view.map.g1), _cell_range(view.map.g2)
     fx = (x - x_range[0]) / (x_range[1] - x_range[0])
     fy = (y - y_range[0]) / (y_range[1] - y_range[0])
     width, height = area.size["width"], area.size["height"]
     dx, dy = int(round((fx - 0.5) * width)), int(round((0.5 - fy) * height))
-    ActionChains(dash_duo.driver).move_to_element_with_offset(area, dx, dy).pause(0.2) \
-        .click().perform()
+    ActionChains(dash_duo.driver).move_to_element_with_offset(area, dx, dy).pause(0.2).perform()
+
+
+def _click_plane(dash_duo, graph_id, view, x, y):
+    """A real pointer click at data point (x, y) of a plane."""
+    _hover_plane(dash_duo, graph_id, view, x, y)
+    ActionChains(dash_duo.driver).click().perform()
 
 
 def _selected_on_screen(dash_duo, graph_id):
@@ -265,14 +271,7 @@ def test_click_to_rms_table_latency_median_of_five(dash_duo, default_result):
         target = _cell(pd, stable=True, avoid=avoid)
         avoid.append(target)
         before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
-        area = dash_duo.find_element(f"#{_ids.PD_GRAPH} .nsewdrag")
-        x_range, y_range = _cell_range(pd.map.g1), _cell_range(pd.map.g2)
-        fx = (target[0] - x_range[0]) / (x_range[1] - x_range[0])
-        fy = (target[1] - y_range[0]) / (y_range[1] - y_range[0])
-        dx = int(round((fx - 0.5) * area.size["width"]))
-        dy = int(round((0.5 - fy) * area.size["height"]))
-        chain = ActionChains(dash_duo.driver).move_to_element_with_offset(area, dx, dy).pause(0.2)
-        chain.perform()
+        _hover_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
         started = time.monotonic()
         ActionChains(dash_duo.driver).click().perform()
         _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != before,

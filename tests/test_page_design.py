@@ -14,6 +14,7 @@ import wgc.design
 from app import app
 from pages import _compute, _ids, design
 from pages._state import DEFAULT_STATE, from_query, parse, to_query
+from _dash_tree import text as _text
 
 FIELDS = design.STATE_FIELDS
 
@@ -32,16 +33,6 @@ def _fig(spec):
 
     return go.Figure(spec)
 
-
-def _text(component) -> str:
-    """All text of a Dash component tree."""
-    if component is None:
-        return ""
-    if isinstance(component, (str, int, float)):
-        return str(component)
-    if isinstance(component, (list, tuple)):
-        return " ".join(_text(c) for c in component)
-    return _text(getattr(component, "children", None))
 
 
 # -- URL state ---------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import wgc.optimize
 from app import app  # noqa: F401  (creates the app before the pages register)
 from pages import _compute, _figures, _ids, design
 from pages._state import DEFAULT_STATE, from_query
+from _dash_tree import text as _text
 
 FIELDS = design.STATE_FIELDS
 #: few generations: these tests check the page's plumbing, tests/test_optimize.py the search
@@ -24,15 +25,6 @@ MAXITER = "3"
 def _values(**changes):
     return [changes.get(name, DEFAULT_STATE[name]) for name in FIELDS]
 
-
-def _text(component) -> str:
-    if component is None:
-        return ""
-    if isinstance(component, (str, int, float)):
-        return str(component)
-    if isinstance(component, (list, tuple)):
-        return " ".join(_text(c) for c in component)
-    return _text(getattr(component, "children", None))
 
 
 def _trace(figure, name):

@@ -6,16 +6,8 @@ from dash import dcc, html
 
 from app import app  # noqa: F401  (registers the pages)
 from pages import _ids, method
+from _dash_tree import walk as _walk
 
-
-def _walk(component):
-    yield component
-    children = getattr(component, "children", None)
-    if isinstance(children, (list, tuple)):
-        for child in children:
-            yield from _walk(child)
-    elif children is not None and not isinstance(children, (str, int, float)):
-        yield from _walk(children)
 
 
 def _all_text(page) -> str:

@@ -11,6 +11,7 @@ import app  # noqa: E402  (registers the pages)
 from pages import sweep as page  # noqa: E402
 from wgc import QuarterCar  # noqa: E402
 from wgc.sweep import sweep  # noqa: E402
+from _dash_tree import walk as _walk  # noqa: E402
 
 
 def test_callback_runs_and_reports_progress():
@@ -68,12 +69,3 @@ def test_a_bad_value_from_the_link_is_named():
     status, _, _ = page.run_sweep(lambda _: None, {"k1": "abc"}, 0, 0.3, 3, 0.1, "eq12", "C", 30)
     assert status.startswith("Cannot sweep") and "k1" in status
 
-
-def _walk(component):
-    yield component
-    children = getattr(component, "children", None)
-    if isinstance(children, (list, tuple)):
-        for child in children:
-            yield from _walk(child)
-    elif children is not None and hasattr(children, "children"):
-        yield from _walk(children)
