@@ -249,3 +249,21 @@ def test_bad_inputs_are_named():
     # tau must be a multiple of the road's step
     with pytest.raises(ParameterError, match="tau"):
         simulate(CAR, WGC, tau=0.1, road=road_profile(duration_s=1.0, dt_s=3e-3))
+
+
+def test_small_matrix_exponential_matches_scipy():
+    # the FOH block of the default loop, and random matrices over a wide range of norms
+    import scipy.linalg
+
+    from wgc.simulate import _open_loop, expm_small
+
+    f, g, *_ = _open_loop(QuarterCar(), Gains(-1703, -1421, 5205, -20888), 100.0)
+    n, m = g.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n], big[:n, n:n + m], big[n:n + m, n + m:] = f * 1e-3, g * 1e-3, np.eye(m)
+    np.testing.assert_allclose(expm_small(big), scipy.linalg.expm(big), rtol=1e-11, atol=1e-14)
+    rng = np.random.default_rng(5)
+    for scale in (1e-4, 0.3, 3.0, 40.0):
+        a = rng.normal(size=(10, 10)) * scale
+        expected = scipy.linalg.expm(a)
+        assert np.abs(expm_small(a) - expected).max() <= 1e-10 * np.abs(expected).max()

@@ -18,6 +18,7 @@ affine in the gains: ``B = B0 + g1 B1 + g2 B2`` (:class:`GainPlane`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -139,13 +140,21 @@ def _validated_gains(**gains) -> list[float]:
     return [check_finite(name, value) for name, value in gains.items()]
 
 
+def _read_only(*arrays):
+    for a in arrays:
+        a.setflags(write=False)
+
+
 def pd_plane(car: QuarterCar, tau: float, n_filter: float = DEFAULT_FILTER) -> GainPlane:
     """Stage 1, eq. 7: ``Dp (s + N) + Np [kf (s + N) + kd N s] e^{-tau s}``."""
-    tau = check_tau(tau)
-    n_filter = check_positive("n_filter", n_filter)
+    return _pd_plane(car, check_tau(tau), check_positive("n_filter", n_filter))
+
+
+@lru_cache(maxsize=256)
+def _pd_plane(car: QuarterCar, tau: float, n_filter: float) -> GainPlane:
     num, den = car.plant_num_den()
     d_pd = np.array([1.0, n_filter])
-    return GainPlane(
+    plane = GainPlane(
         a=np.polymul(den, d_pd),
         b0=np.zeros(1),
         b1=np.polymul(num, d_pd),
@@ -153,19 +162,25 @@ def pd_plane(car: QuarterCar, tau: float, n_filter: float = DEFAULT_FILTER) -> G
         tau=tau,
         names=("kf", "kd"),
     )
+    _read_only(plane.a, plane.b0, plane.b1, plane.b2)
+    return plane
 
 
 def pi_plane(car: QuarterCar, tau: float, kf: float, kd: float,
              n_filter: float = DEFAULT_FILTER) -> GainPlane:
     """Stage 2 (eq. 13-14 with the loop convention), for fixed PD gains:
     ``s [Dp D_PD + Np N_PD e^{-tau s}] + (kp s + ki) Np D_PD e^{-tau s}``."""
-    tau = check_tau(tau)
-    n_filter = check_positive("n_filter", n_filter)
     kf, kd = _validated_gains(kf=kf, kd=kd)
+    return _pi_plane(car, check_tau(tau), kf, kd, check_positive("n_filter", n_filter))
+
+
+@lru_cache(maxsize=512)
+def _pi_plane(car: QuarterCar, tau: float, kf: float, kd: float, n_filter: float) -> GainPlane:
+    # cached: every verdict of a stage-2 point builds its loop from this plane
     num, den = car.plant_num_den()
     n_pd, d_pd = pd_num_den(kf, kd, n_filter)
     np_dpd = np.polymul(num, d_pd)
-    return GainPlane(
+    plane = GainPlane(
         a=np.polymul([1.0, 0.0], np.polymul(den, d_pd)),
         b0=np.polymul([1.0, 0.0], np.polymul(num, n_pd)),
         b1=np.polymul([1.0, 0.0], np_dpd),
@@ -173,6 +188,8 @@ def pi_plane(car: QuarterCar, tau: float, kf: float, kd: float,
         tau=tau,
         names=("kp", "ki"),
     )
+    _read_only(plane.a, plane.b0, plane.b1, plane.b2)
+    return plane
 
 
 def inner_loop(car: QuarterCar, tau: float, kf: float, kd: float,

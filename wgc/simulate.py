@@ -33,7 +33,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 import scipy.signal
 
 from .car import OUTPUTS, QuarterCar
@@ -150,6 +149,26 @@ def _open_loop(car: QuarterCar, gains: Gains, n_filter: float):
     return f, g, h, c6, d
 
 
+def expm_small(a: np.ndarray) -> np.ndarray:
+    """Matrix exponential of a small matrix: scaling and squaring around a Taylor series.
+
+    After scaling ``||a / 2^s||_1 <= 1/2``, 18 terms leave a remainder below 1e-21 of the
+    scaled exponential. ``scipy.linalg.expm`` gives the same to rounding (tested) but costs
+    milliseconds on a 10 x 10 matrix, a third of a whole simulation here.
+    """
+    norm = np.abs(a).sum(axis=0).max()
+    squarings = max(0, int(np.ceil(np.log2(norm / 0.5)))) if norm > 0.5 else 0
+    b = a / 2.0 ** squarings
+    term = np.eye(a.shape[0])
+    out = term.copy()
+    for k in range(1, 19):
+        term = term @ b / k
+        out += term
+    for _ in range(squarings):
+        out = out @ out
+    return out
+
+
 def _foh(f: np.ndarray, g: np.ndarray, dt: float):
     """``(Phi, Gamma0, Gamma1)`` of ``x[k+1] = Phi x[k] + Gamma0 v[k] + Gamma1 v[k+1]``,
     exact for ``v`` linear between samples (the block exponential python-control uses)."""
@@ -158,7 +177,7 @@ def _foh(f: np.ndarray, g: np.ndarray, dt: float):
     big[:n, :n] = f * dt
     big[:n, n:n + m] = g * dt
     big[n:n + m, n + m:] = np.eye(m)
-    e = scipy.linalg.expm(big)
+    e = expm_small(big)
     phi, integral, ramp = e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
     return phi, integral - ramp, ramp
 
