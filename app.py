@@ -1,7 +1,8 @@
 """The WGC dashboard: the Dash shell. The pages live in pages/, the numbers in wgc/.
 
 Serve with ``python app.py`` (HOST, PORT from the environment, DEBUG=1 for debug mode) or,
-in production, ``gunicorn app:server``.
+in production, ``gunicorn app:server`` (gunicorn.conf.py; the Dockerfile's CMD). Production
+settings (body cap, security headers, no tracebacks in responses) are in pages/_serving.py.
 """
 
 import os
@@ -9,7 +10,7 @@ import os
 import dash
 from dash import Input, Output, dcc, html
 
-from pages import _ids
+from pages import _ids, _serving
 
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
                 meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
@@ -45,6 +46,9 @@ app.clientside_callback(
     Output(_ids.NAV_DESIGN, "href"),
     Input(_ids.LAST_QUERY, "data"),
 )
+
+# after every inline script: the CSP allows exactly these by hash
+_serving.install(app)
 
 if __name__ == "__main__":
     app.run(host=os.environ.get("HOST", "127.0.0.1"), port=int(os.environ.get("PORT", "8050")),

@@ -1,13 +1,20 @@
 """gunicorn settings for the container and for `make serve`: all from the environment."""
 
 import os
+import secrets
+
+# Dash signs page tokens and background-job handles; every worker must use the same key
+# or a sweep's poll that lands on another worker is refused. One random key per server
+# start, set here in the master, is inherited by every worker it forks.
+os.environ.setdefault("DASH_SECRET_KEY", secrets.token_hex(32))
 
 bind = f"{os.environ.get('HOST', '127.0.0.1')}:{os.environ.get('PORT', '8050')}"
 workers = int(os.environ.get("WORKERS", "2"))
 threads = int(os.environ.get("THREADS", "4"))
 timeout = int(os.environ.get("TIMEOUT", "60"))
 keepalive = int(os.environ.get("KEEP_ALIVE", "2"))
-# a request body larger than this is refused before it reaches Dash
+# request line and header caps (gunicorn); the body cap is Flask's MAX_CONTENT_LENGTH
+# (wgc.limits.MAX_REQUEST_BYTES, set in pages/_serving.py)
 limit_request_line = 8190
 limit_request_field_size = 8190
 accesslog = "-" if os.environ.get("ACCESS_LOG") == "1" else None

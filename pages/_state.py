@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from urllib.parse import parse_qsl, urlencode
 
 from wgc import ParameterError, QuarterCar
+from wgc.errors import shown
 from wgc.centers import CENTER_RULES  # rule -> label, defined once in the core
 from wgc.limits import MAX_SPEED_MPS, MAX_TAU_S, MODEL_BOUNDS
 from wgc.loop import check_tau
@@ -26,7 +27,7 @@ from wgc.loop import check_tau
 __all__ = [
     "Field", "NUMERIC_FIELDS", "CENTER_RULES", "ROAD_CLASSES", "STAGE_GAINS", "SOURCES",
     "DEFAULT_STATE", "MAX_GAIN", "Inputs", "check_gain", "to_query", "from_query", "parse", "set_gains", "clicked_gains",
-    "format_gain",
+    "clean_selection", "format_gain",
 ]
 
 
@@ -117,8 +118,10 @@ def from_query(query) -> dict:
     centre. Bad *input* values are kept as they are, so the page can name them."""
     if isinstance(query, str):
         pairs = dict(parse_qsl(query.lstrip("?"), keep_blank_values=True))
-    else:
-        pairs = {k: v for k, v in dict(query).items() if isinstance(v, str)}
+    elif isinstance(query, dict):
+        pairs = {k: v for k, v in query.items() if isinstance(v, str)}
+    else:  # a browser value that is no query at all: the defaults
+        pairs = {}
     state = dict(DEFAULT_STATE)
     for name in _NUMERIC:
         if name in pairs:
@@ -138,6 +141,11 @@ def from_query(query) -> dict:
 
 
 # -- validation --------------------------------------------------------------------------------
+def _quoted(value) -> str:
+    """``value``'s text as quoted in a message, cut short (``wgc.errors.shown``)."""
+    return shown(str(value).strip())
+
+
 def _finite(text) -> float:
     value = float(text)
     if not math.isfinite(value):
@@ -150,7 +158,7 @@ def check_gain(name: str, text) -> float:
     try:
         value = _finite(str(text).strip())
     except ValueError:
-        raise ParameterError(name, f"must be a finite number, got {str(text).strip()!r}") from None
+        raise ParameterError(name, f"must be a finite number, got {_quoted(text)}") from None
     if not abs(value) <= MAX_GAIN:
         raise ParameterError(name, f"must be between {-MAX_GAIN:g} and {MAX_GAIN:g}, got {value:g}")
     return value
@@ -165,9 +173,9 @@ def _number(name: str, raw) -> float | None:
     try:
         value = float(text)
     except ValueError:
-        raise ParameterError(name, f"must be a number, got {text!r}") from None
+        raise ParameterError(name, f"must be a number, got {_quoted(text)}") from None
     if not math.isfinite(value):
-        raise ParameterError(name, f"must be a finite number, got {text!r}")
+        raise ParameterError(name, f"must be a finite number, got {_quoted(text)}")
     return value
 
 
@@ -198,10 +206,11 @@ def parse(state: dict) -> tuple[Inputs | None, dict[str, str]]:
             errors[name] = f"must be > 0, got {values[name]:g}"
     if values.get("speed") is not None and not 0 < values["speed"] <= MAX_SPEED_MPS:
         errors["speed"] = f"must be > 0 and at most {MAX_SPEED_MPS:g} m/s, got {values['speed']:g}"
-    if state.get("center") not in CENTER_RULES:
-        errors["center"] = f"must be one of {', '.join(CENTER_RULES)}, got {state.get('center')!r}"
-    if state.get("road") not in ROAD_CLASSES:
-        errors["road"] = f"must be an ISO 8608 class A to H, got {state.get('road')!r}"
+    center, road = state.get("center"), state.get("road")
+    if not (isinstance(center, str) and center in CENTER_RULES):
+        errors["center"] = f"must be one of {', '.join(CENTER_RULES)}, got {_quoted(center)}"
+    if not (isinstance(road, str) and road in ROAD_CLASSES):
+        errors["road"] = f"must be an ISO 8608 class A to H, got {_quoted(road)}"
     if errors:
         return None, errors
     car = QuarterCar(**{name: values[name] for name in MODEL_BOUNDS})
@@ -235,9 +244,29 @@ def clicked_gains(click_data) -> tuple[float, float] | None:
     plane, so a click anywhere reports its cell), or None when it holds no point."""
     try:
         point = click_data["points"][0]
-        return float(_finite(point["x"])), float(_finite(point["y"]))
+        return check_gain("x", point["x"]), check_gain("y", point["y"])
     except (KeyError, IndexError, TypeError, ValueError):
         return None
+
+
+def clean_selection(selection) -> dict:
+    """The selection store as the callbacks use it: per stage ``None`` or a checked gain
+    pair. The store is the page's own write; anything else the browser sends back (a
+    forged or garbled request) counts as "follow the centre"."""
+    clean = {"pd": None, "pi": None}
+    if not isinstance(selection, dict):
+        return clean
+    for stage, (g1, g2) in STAGE_GAINS.items():
+        chosen = selection.get(stage)
+        if not (isinstance(chosen, dict) and isinstance(chosen.get("source"), str)
+                and chosen["source"] in SOURCES):
+            continue
+        try:
+            clean[stage] = {g1: check_gain(g1, chosen.get(g1)), g2: check_gain(g2, chosen.get(g2)),
+                            "source": chosen["source"]}
+        except ValueError:
+            pass
+    return clean
 
 
 def format_gain(value: float) -> str:

@@ -14,7 +14,7 @@ from dash import Input, Output, State, ctx, dcc, html, no_update
 from . import _exports, _ids
 from ._compute import compute, full_update
 from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
-                     check_gain, clicked_gains, from_query, set_gains)
+                     check_gain, clean_selection, clicked_gains, from_query, set_gains)
 
 dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
 
@@ -151,7 +151,7 @@ def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click
             point = clicked_gains(click)
             return (set_gains(current, stage, *point, "clicked") if point else current), ""
     if trigger == _ids.GAIN_APPLY or trigger in _ids.GAIN.values():
-        return _typed_state(current, typed or {}, shown or {})
+        return _typed_state(current, _mapping(typed), _mapping(shown))
     return current, ""
 
 
@@ -183,8 +183,13 @@ def _typed_state(current: dict, typed: dict, shown: dict) -> tuple[dict, str]:
     return new, ""
 
 
-def _state_of(fields: dict, selection: dict) -> dict:
-    return {**fields, "pd": (selection or {}).get("pd"), "pi": (selection or {}).get("pi")}
+def _state_of(fields: dict, selection) -> dict:
+    return {**fields, **clean_selection(selection)}
+
+
+def _mapping(value) -> dict:
+    """A store's value where a dict is expected; ``{}`` for anything else a request sends."""
+    return value if isinstance(value, dict) else {}
 
 
 # -- callbacks ---------------------------------------------------------------------------------
@@ -245,7 +250,7 @@ _MESSAGE_FIELDS = STATE_FIELDS
 def refresh(fields, selection, search, drawn=None):
     """Inputs and selection -> every output. Bad inputs: a message next to each bad field,
     and the last good results stay on screen."""
-    return outputs_for(_state_of(fields, selection), search, drawn)
+    return outputs_for(_state_of(fields, selection), search, _mapping(drawn) or None)
 
 
 def outputs_for(state: dict, search, drawn=None) -> dict:

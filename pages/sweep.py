@@ -8,8 +8,9 @@ import dash
 import diskcache
 from dash import DiskcacheManager, Input, Output, State, dcc, html
 
-from wgc import QuarterCar
+from wgc import ParameterError, QuarterCar
 from wgc.centers import CENTER_RULES
+from wgc.errors import shown
 from wgc.limits import MAX_SWEEP_STEPS
 from wgc.road import ROAD_CLASSES
 from wgc.sweep import sweep
@@ -81,7 +82,7 @@ def layout(**query):
 def run_sweep(set_progress, model, tau_min, tau_max, steps, design_tau, center, road, speed):
     """Inputs to outputs; bad input is a message, never an exception."""
     try:
-        car = QuarterCar(**{k: float(v) for k, v in (model or {}).items()})
+        car = QuarterCar(**_model(model))
         for name, value in (("tau_min", tau_min), ("tau_max", tau_max), ("steps", steps),
                             ("design_tau", design_tau), ("speed_mps", speed)):
             if value is None:
@@ -100,6 +101,16 @@ def run_sweep(set_progress, model, tau_min, tau_max, steps, design_tau, center, 
     else:
         interval = f"The gains designed at tau = {result.design_tau:g} s: {result.interval_reason}"
     return status, interval, sweep_figure(result)
+
+
+def _model(model) -> dict:
+    """The model store (the design page's link) as QuarterCar keywords; the car checks
+    the values. Unknown keys or a store that is no mapping are a message, not a crash."""
+    if model is None:
+        return {}
+    if not isinstance(model, dict) or not set(model) <= set(MODEL_KEYS):
+        raise ParameterError("model", f"must hold only {', '.join(MODEL_KEYS)}, got {shown(model)}")
+    return dict(model)
 
 
 def _job(set_progress, _clicks, *state):

@@ -54,6 +54,7 @@ def test_human_readable_output():
     (["design", "--pd-step", "0.00001"], "pd_step"), (["design", "--tau", "-1"], "tau"),
     (["design", "--center", "x"], "center"), (["stability", "--kf", "1"], "kd"),
     (["stability", "--gains-file", "/nonexistent.json"], "gains-file"),
+    (["bench", "--repeat", "0"], "repeat"), (["bench", "--repeat", "100000"], "repeat"),
 ])
 def test_bad_input_exit_2_one_line(args, name):
     r = run(*args)

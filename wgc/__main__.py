@@ -143,7 +143,11 @@ def cmd_stability(args) -> int:
 
 def cmd_bench(args) -> int:
     from .bench import run
+    from .errors import ParameterError
+    from .limits import MAX_BENCH_REPEAT
 
+    if not 1 <= args.repeat <= MAX_BENCH_REPEAT:
+        raise ParameterError("repeat", f"must be 1 to {MAX_BENCH_REPEAT}, got {args.repeat}")
     out = run(repeat=args.repeat)
     if args.json:
         dump_json(out)

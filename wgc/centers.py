@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from .errors import ParameterError, RegionError
+from .errors import ParameterError, RegionError, shown
 
 __all__ = ["CENTER_RULES", "project_on_line", "weighted_geometric_centre", "closed_polygon",
            "area_centroid", "stable_centroid"]
@@ -20,8 +20,8 @@ CENTER_RULES = {
 
 
 def check_rule(rule: str) -> str:
-    if rule not in CENTER_RULES:
-        raise ParameterError("center", f"must be one of {', '.join(CENTER_RULES)}, got {rule!r}")
+    if not isinstance(rule, str) or rule not in CENTER_RULES:
+        raise ParameterError("center", f"must be one of {', '.join(CENTER_RULES)}, got {shown(rule)}")
     return rule
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["ParameterError", "RegionError", "check_finite", "check_positive", "check_nonnegative"]
+__all__ = ["ParameterError", "RegionError", "check_finite", "check_positive", "check_nonnegative",
+           "shown"]
 
 
 class ParameterError(ValueError):
@@ -23,13 +24,20 @@ class RegionError(ValueError):
         self.parameter = parameter
 
 
+def shown(value, limit: int = 40) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters (a web request
+    can send a 60 kB string; the message stays one line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
 def _as_float(name: str, value) -> float:
     if isinstance(value, bool):
         raise ParameterError(name, f"must be a number, got {value!r}")
     try:
         x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(name, f"must be a number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond 1e308
+        raise ParameterError(name, f"must be a number, got {shown(value)}") from None
     return x
 
 
@@ -37,7 +45,7 @@ def check_finite(name: str, value) -> float:
     """Return ``value`` as a float; raise ParameterError unless it is a finite number."""
     x = _as_float(name, value)
     if not math.isfinite(x):
-        raise ParameterError(name, f"must be finite, got {value!r}")
+        raise ParameterError(name, f"must be finite, got {shown(value)}")
     return x
 
 
@@ -45,7 +53,7 @@ def check_positive(name: str, value) -> float:
     """Return ``value`` as a float; raise ParameterError unless it is finite and > 0."""
     x = _as_float(name, value)
     if not (math.isfinite(x) and x > 0):
-        raise ParameterError(name, f"must be a finite number > 0, got {value!r}")
+        raise ParameterError(name, f"must be a finite number > 0, got {shown(value)}")
     return x
 
 
@@ -53,5 +61,5 @@ def check_nonnegative(name: str, value) -> float:
     """Return ``value`` as a float; raise ParameterError unless it is finite and >= 0."""
     x = _as_float(name, value)
     if not (math.isfinite(x) and x >= 0):
-        raise ParameterError(name, f"must be a finite number >= 0, got {value!r}")
+        raise ParameterError(name, f"must be a finite number >= 0, got {shown(value)}")
     return x

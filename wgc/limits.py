@@ -1,12 +1,14 @@
 """Every cap that keeps one request (CLI call, app callback) bounded, in one place.
 
 The app and the CLI both validate against these numbers; the README lists them.
+The web server adds one of its own: the largest request body it reads.
 """
 
 __all__ = [
     "MAX_GRID_POINTS", "MAX_OMEGA_SEARCH_RAD_S", "MAX_TAU_S", "MAX_MAP_SIDE",
     "MAX_SAMPLES", "MAX_DURATION_S", "MIN_DT_S", "MAX_DT_S", "MAX_SPEED_MPS", "MAX_SWEEP_STEPS",
     "MODEL_BOUNDS", "MAX_OPTIMIZE_ITERATIONS", "MAX_OPTIMIZE_POPSIZE", "MAX_POLISH_EVALUATIONS",
+    "MAX_BENCH_REPEAT", "MAX_REQUEST_BYTES",
 ]
 
 #: frequency grid points of one boundary locus (omega = d, 2d, ..., omega_max)
@@ -38,3 +40,8 @@ MODEL_BOUNDS = {
 MAX_OPTIMIZE_ITERATIONS = 1000
 MAX_OPTIMIZE_POPSIZE = 50
 MAX_POLISH_EVALUATIONS = 20_000
+#: ``python -m wgc bench --repeat``
+MAX_BENCH_REPEAT = 1000
+#: largest HTTP request body the app reads (Flask's MAX_CONTENT_LENGTH; larger gets 413).
+#: The design page's biggest callback request is a few kB.
+MAX_REQUEST_BYTES = 64 * 1024

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError, check_positive
+from .errors import ParameterError, check_positive, shown
 from .limits import MAX_DT_S, MAX_DURATION_S, MAX_SAMPLES, MAX_SPEED_MPS, MIN_DT_S
 
 __all__ = [
@@ -55,7 +55,7 @@ DEFAULT_DT_S = 1e-3
 
 def check_road_class(road_class) -> str:
     if not isinstance(road_class, str) or road_class.strip().upper() not in ROAD_CLASSES:
-        raise ParameterError("road_class", f"must be one of A to H, got {road_class!r}")
+        raise ParameterError("road_class", f"must be one of A to H, got {shown(road_class)}")
     return road_class.strip().upper()
 
 

@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 from .car import OUTPUTS, QuarterCar
 from .centers import check_rule
 from .design import design, design_pd
-from .errors import ParameterError, RegionError, check_finite, check_nonnegative, check_positive
+from .errors import ParameterError, RegionError, check_finite, check_nonnegative, check_positive, shown
 from .frequency import frequency_rms
 from .limits import MAX_SWEEP_STEPS, MAX_TAU_S
 from .loop import DEFAULT_FILTER, QuasiPolynomial, check_tau, closed_loop
@@ -303,9 +303,9 @@ def _check_steps(steps) -> int:
     try:
         n = operator.index(steps)
     except TypeError:
-        raise ParameterError("steps", f"must be an integer, got {steps!r}") from None
+        raise ParameterError("steps", f"must be an integer, got {shown(steps)}") from None
     if isinstance(steps, bool) or not 1 <= n <= MAX_SWEEP_STEPS:
-        raise ParameterError("steps", f"must be an integer from 1 to {MAX_SWEEP_STEPS}, got {steps!r}")
+        raise ParameterError("steps", f"must be an integer from 1 to {MAX_SWEEP_STEPS}, got {shown(steps)}")
     return n
 
 
