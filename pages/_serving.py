@@ -2,8 +2,10 @@
 security headers (with a Content-Security-Policy Dash and Plotly run under) and an error
 handler that never puts a traceback in a response.
 
-``install(app)`` is called once by ``app.py``, after the app's inline scripts (clientside
-callbacks) are defined, because the CSP allows exactly those inline scripts by hash.
+``install(app)`` is called once by ``app.py``. The CSP allows exactly the app's inline
+scripts (Dash's bootstrap and the clientside callbacks, Dash Pages' own included) by hash;
+they are all known once Dash has set itself up on the first request, so the policy is
+computed then.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ def install(app) -> None:
     server = app.server
     server.config["MAX_CONTENT_LENGTH"] = MAX_REQUEST_BYTES
     server.config["DEBUG"] = False
-    csp = content_security_policy(app.csp_hashes())
+    policy = []  # computed once, after Dash's first-request setup added its inline scripts
 
     @server.before_request
     def _refuse_encoded_bodies():
@@ -75,7 +77,9 @@ def install(app) -> None:
     def _headers(response):
         for name, value in SECURITY_HEADERS.items():
             response.headers.setdefault(name, value)
-        response.headers.setdefault("Content-Security-Policy", csp)
+        if not policy:
+            policy.append(content_security_policy(app.csp_hashes()))
+        response.headers.setdefault("Content-Security-Policy", policy[0])
         return response
 
     @server.errorhandler(HTTPException)
