@@ -100,3 +100,9 @@ def test_no_return_is_reported():
 def test_bad_grids(kwargs, name):
     with pytest.raises(ParameterError, match=name):
         omega_grid(**kwargs)
+
+
+def test_subnormal_step_is_a_grid_cap_error_not_an_overflow():
+    # found by tests/test_fuzz.py: 10 / 1e-320 is inf, and int(inf) raised OverflowError
+    with pytest.raises(ParameterError, match="grid points"):
+        omega_grid(1e-320, 10.0)

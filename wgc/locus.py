@@ -54,11 +54,11 @@ def omega_grid(step: float, omega_max: float, *, step_name="step", max_name="ome
     omega_max = check_positive(max_name, omega_max)
     if omega_max < step:
         raise ParameterError(max_name, f"must be at least the step {step:g}, got {omega_max:g}")
-    m = int(np.floor(omega_max / step * (1 + 1e-12)))
-    if m > MAX_GRID_POINTS:
-        raise ParameterError(step_name, f"gives {m} grid points up to omega_max = {omega_max:g}; "
+    points = np.floor(omega_max / step * (1 + 1e-12))  # inf for a subnormal step
+    if not points <= MAX_GRID_POINTS:
+        raise ParameterError(step_name, f"gives {points:g} grid points up to omega_max = {omega_max:g}; "
                                         f"at most {MAX_GRID_POINTS} are allowed (use a larger step)")
-    return step * np.arange(1, m + 1)
+    return step * np.arange(1, int(points) + 1)
 
 
 def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
