@@ -1,8 +1,10 @@
 """The WGC dashboard: the Dash shell. The pages live in pages/, the numbers in wgc/.
 
 Serve with ``python app.py`` (HOST, PORT from the environment, DEBUG=1 for debug mode) or,
-in production, ``gunicorn app:server``. With REDIS_URL set, the delay sweeps run on Celery
-workers started as ``celery -A app:celery_app worker`` (same code, same REDIS_URL).
+in production, ``gunicorn app:server`` (gunicorn.conf.py; the Dockerfile's CMD). Production
+settings (body cap, security headers, no tracebacks in responses) are in pages/_serving.py.
+With REDIS_URL set, the background jobs run on Celery workers started as
+``celery -A app:celery_app worker`` (same code, same REDIS_URL).
 """
 
 import os
@@ -10,7 +12,7 @@ import os
 import dash
 from dash import Input, Output, dcc, html
 
-from pages import _ids
+from pages import _ids, _serving
 
 app = dash.Dash(__name__, use_pages=True, title="WGC dashboard",
                 meta_tags=[{"name": "viewport", "content": "width=device-width, initial-scale=1"}])
@@ -66,6 +68,9 @@ app.clientside_callback(
     Output(_ids.NAV_SWEEP, "href"),
     Input(_ids.LAST_QUERY, "data"),
 )
+
+# after every inline script: the CSP allows exactly these by hash
+_serving.install(app)
 
 if __name__ == "__main__":
     app.run(host=os.environ.get("HOST", "127.0.0.1"), port=int(os.environ.get("PORT", "8050")),

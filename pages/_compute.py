@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -395,9 +396,13 @@ def optimise(state: dict, *, maxiter: int = 100, progress=None) -> tuple[dict | 
 
 def matching_optimum(inputs: Inputs, optimum: dict | None) -> dict | None:
     """``optimum`` if it was computed for ``inputs`` (a changed model makes it stale)."""
-    if not optimum or optimum.get("inputs") != optimum_key(inputs):
+    if not isinstance(optimum, dict) or optimum.get("inputs") != optimum_key(inputs):
         return None
-    return optimum
+    try:  # a store the page did not write (a crafted request) is no optimum
+        finite = all(math.isfinite(float(optimum[name])) for name in ("kf", "kd", "kp", "ki"))
+    except (KeyError, TypeError, ValueError):
+        return None
+    return optimum if finite else None
 
 
 def optimum_marks(result: Result, optimum: dict | None) -> dict:

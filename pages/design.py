@@ -20,7 +20,8 @@ from . import _exports, _ids, _panels
 from ._background import MANAGER
 from ._compute import comparison, compute, full_update, matching_optimum, optimise
 from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
-                     check_gain, clicked_gains, from_query, parse, set_gains)
+                     check_gain, clean_selection, clicked_gains, from_query, parse,
+                     set_gains)
 
 dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
 
@@ -196,7 +197,7 @@ def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click
             point = clicked_gains(click)
             return (set_gains(current, stage, *point, "clicked") if point else current), ""
     if trigger == _ids.GAIN_APPLY or trigger in _ids.GAIN.values():
-        return _typed_state(current, typed or {}, shown or {})
+        return _typed_state(current, _mapping(typed), _mapping(shown))
     return current, ""
 
 
@@ -241,8 +242,13 @@ def _optimum_state(current: dict, optimum: dict | None) -> tuple[dict, str]:
     return new, ""
 
 
-def _state_of(fields: dict, selection: dict) -> dict:
-    return {**fields, "pd": (selection or {}).get("pd"), "pi": (selection or {}).get("pi")}
+def _state_of(fields: dict, selection) -> dict:
+    return {**fields, **clean_selection(selection)}
+
+
+def _mapping(value) -> dict:
+    """A store's value where a dict is expected; ``{}`` for anything else a request sends."""
+    return value if isinstance(value, dict) else {}
 
 
 # -- callbacks ---------------------------------------------------------------------------------
@@ -308,7 +314,8 @@ _MESSAGE_FIELDS = STATE_FIELDS
 def refresh(fields, selection, search, drawn=None, optimum=None):
     """Inputs, selection and the stored optimum -> every output. Bad inputs: a message next
     to each bad field, and the last good results stay on screen."""
-    return outputs_for(_state_of(fields, selection), search, drawn, optimum)
+    return outputs_for(_state_of(fields, selection), search, _mapping(drawn) or None,
+                       _mapping(optimum) or None)
 
 
 def outputs_for(state: dict, search, drawn=None, optimum=None) -> dict:

@@ -13,7 +13,7 @@ import pytest
 import sweep_ui as ui
 from dash import CeleryManager as MANAGER_CLASS
 from pages.sweep import IDS
-from test_docker import ROOT, VENV_BIN, dockerfile_cmd, dockerfile_env, free_port, wait_for
+from _serve import ROOT, VENV_BIN, dockerfile_cmd, dockerfile_env, free_port, wait_for
 
 redis = pytest.importorskip("redis")
 REDIS_SERVER = shutil.which("redis-server") or "/usr/bin/redis-server"
