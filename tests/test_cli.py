@@ -33,7 +33,9 @@ def test_design_for_given_pd_gains():
 
 def test_stability_json_and_gains_file(tmp_path):
     out = json.loads(run("stability", "--json", "--kf", "5797", "--kd", "-3000").stdout)
-    assert set(out) == {"stable", "rhp_roots", "spectral_abscissa", "rightmost_roots"}
+    assert set(out) == {"stable", "rhp_roots", "spectral_abscissa", "rightmost_roots",
+                        "abscissa_certified"}  # the contract's keys, extended by one
+    assert out["abscissa_certified"] is True
     assert out["stable"] is False and out["rhp_roots"] == 2
     f = tmp_path / "g.json"
     f.write_text(json.dumps([{"kf": 5797, "kd": -1421}, {"kf": -1703, "kd": -1421, "kp": 5205, "ki": -20888}]))

@@ -126,3 +126,20 @@ def test_ki_zero_is_a_pd_plus_p_loop_without_a_root_at_zero():
     same = analyze(inner_loop(CAR, 0.1, 5797, -1421))
     assert full.rhp_roots == same.rhp_roots == 0 and full.stable
     assert full.spectral_abscissa == pytest.approx(same.spectral_abscissa, rel=1e-9)
+
+
+def test_work_is_bounded_for_long_delays_and_stiff_cars():
+    # found by the fuzz work (issue 5): these allowed inputs once took 10-16 s in analyze;
+    # the counts stay exact, the collocation is capped, the abscissa says if it is certified
+    from wgc.stability import _MAX_COLLOCATION, _collocation
+
+    for car, tau in ((CAR, 2.0), (QuarterCar(m1=1, k1=1e7), 0.1)):
+        qp = inner_loop(car, tau, 5797, -1421)
+        assert _collocation(qp) <= _MAX_COLLOCATION
+        rep = analyze(qp)
+        assert rep.rhp_roots == rhp_count(qp) >= 0
+        if rep.abscissa_certified:
+            assert rhp_count(shifted(qp, rep.spectral_abscissa + 1e-3)) == 0
+        roots = rep.rightmost_roots  # true roots, on the right side of the axis if unstable
+        assert np.all(np.abs(qp(roots)) < 1e-8 * qp.terms_magnitude(roots))
+        assert (roots.real.max() > 0) == (rep.rhp_roots > 0)

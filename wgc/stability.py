@@ -228,8 +228,12 @@ def rightmost_roots(qp: QuasiPolynomial, count: int = 6, *, collocation: int | N
     return _refine(qp, seeds, count)
 
 
+#: largest Chebyshev collocation (nodes): one eigenvalue problem of at most ~600 rows
+_MAX_COLLOCATION = 100
+
+
 def _collocation(qp: QuasiPolynomial) -> int:
-    return int(np.clip(np.ceil(0.5 * qp.tau * root_bound(qp.a, qp.b)) + 8, 10, 160))
+    return int(np.clip(np.ceil(0.5 * qp.tau * root_bound(qp.a, qp.b)) + 8, 10, _MAX_COLLOCATION))
 
 
 def _pade_seeds(qp: QuasiPolynomial, order: int = 10) -> np.ndarray:
@@ -276,13 +280,12 @@ def _refine(qp: QuasiPolynomial, seeds: np.ndarray, count: int) -> np.ndarray:
     return np.array(keep[:count], dtype=complex)
 
 
-def _certified(qp: QuasiPolynomial, roots: np.ndarray, z: int) -> bool:
+def _certified(qp: QuasiPolynomial, roots: np.ndarray) -> bool:
     """True when no root lies right of the rightmost found one (argument principle on the
-    shifted quasi-polynomial) and the found roots account for the right-half-plane count."""
+    shifted quasi-polynomial): then the largest real part found is the spectral abscissa.
+    (Only the ``count`` rightmost roots are kept, so an unstable loop may have more
+    right-half-plane roots than are listed.)"""
     if roots.size == 0:
-        return False
-    seen = int(np.sum(np.where(roots.imag > 0, 2, 1)[roots.real > 0]))
-    if z >= 0 and seen != z:
         return False
     sigma = float(roots.real.max())
     margin = 1e-6 * (1 + abs(sigma)) + 1e-9 * (1 + np.abs(roots).max())
@@ -297,12 +300,16 @@ class StabilityReport:
     rhp_roots: int
     spectral_abscissa: float
     rightmost_roots: np.ndarray
+    #: no root lies right of ``spectral_abscissa`` (a second, shifted count says so); False
+    #: only where the seeds missed the rightmost root: then it is a lower bound
+    abscissa_certified: bool = True
 
     def as_dict(self) -> dict:
         return {
             "stable": bool(self.stable),
             "rhp_roots": int(self.rhp_roots),
             "spectral_abscissa": float(self.spectral_abscissa),
+            "abscissa_certified": bool(self.abscissa_certified),
             "rightmost_roots": [[float(r.real), float(r.imag)] for r in self.rightmost_roots],
         }
 
@@ -322,20 +329,23 @@ def _analyze_cached(a: bytes, b: bytes, tau: float, count: int) -> StabilityRepo
     qp = QuasiPolynomial(np.frombuffer(a), np.frombuffer(b), tau)
     z = rhp_count(qp)
     roots = _refine(qp, _pade_seeds(qp), count)
-    certified = _certified(qp, roots, z)
+    certified = _certified(qp, roots)
     m = _collocation(qp)
-    for _ in range(3):
+    # at most two collocations, each at most 6 (M + 1) rows: bounded work per request
+    for _ in range(2):
         if certified:
             break
-        roots = rightmost_roots(qp, count, collocation=m)
-        certified = _certified(qp, roots, z)
-        m = min(2 * m, 320)
+        found = rightmost_roots(qp, count, collocation=m)
+        if found.size and (not roots.size or found.real.max() > roots.real.max()):
+            roots = found
+        certified = _certified(qp, roots)
+        m = min(2 * m, _MAX_COLLOCATION)
     abscissa = float(roots.real.max()) if roots.size else -np.inf
     # a root on the imaginary axis (to rounding) is not stable
     marginal = abscissa > -1e-9 * (1 + (np.abs(roots).max() if roots.size else 0))
     roots.setflags(write=False)
     return StabilityReport(stable=(z == 0 and not marginal), rhp_roots=z, spectral_abscissa=abscissa,
-                           rightmost_roots=roots)
+                           rightmost_roots=roots, abscissa_certified=certified)
 
 
 # -- stability maps ----------------------------------------------------------------------
