@@ -99,11 +99,20 @@ def bench_simulation(runs: int = 20, pade_runs: int = 20, order: int = 6) -> dic
     ``ours_ms`` includes the exact stability test; ``ours_stability_ms`` is that test alone.
     """
     from .simulate import closed_loop_is_stable
+    from .stability import _analyze_cached
 
     car = QuarterCar()
     gains = Gains(kf=-1703.0, kd=-1421.0, kp=5205.0, ki=-20888.0)   # NOTES: the paper's WGC
-    ours = _median_ms(lambda: simulate(car, gains), runs)
-    stability = _median_ms(lambda: closed_loop_is_stable(car, gains, 0.1), runs)
+
+    def cold(function):
+        # the exact verdicts are memoised: time each run from an empty memo
+        def run():
+            _analyze_cached.cache_clear()
+            function()
+        return run
+
+    ours = _median_ms(cold(lambda: simulate(car, gains)), runs)
+    stability = _median_ms(cold(lambda: closed_loop_is_stable(car, gains, 0.1)), runs)
 
     def pade_route():
         road = road_profile()
