@@ -18,7 +18,10 @@ bind = f"{os.environ.get('HOST', '127.0.0.1')}:{os.environ.get('PORT', '8050')}"
 workers = int(os.environ.get("WORKERS", "2"))
 threads = int(os.environ.get("THREADS", "4"))
 timeout = int(os.environ.get("TIMEOUT", "60"))
-keepalive = int(os.environ.get("KEEP_ALIVE", "2"))
+# no keep-alive by default: a gthread worker keeps every connection it accepted, so with
+# keep-alive a few browsers can pile onto one worker while another idles (16 simulated
+# users on 2 workers: p95 1.3 s with 2 s keep-alive, 0.5 s without; tests/test_load.py)
+keepalive = int(os.environ.get("KEEP_ALIVE", "0"))
 # request line and header caps (gunicorn); the body cap is Flask's MAX_CONTENT_LENGTH
 # (wgc.limits.MAX_REQUEST_BYTES, set in pages/_serving.py)
 limit_request_line = 8190
