@@ -122,6 +122,14 @@ def run(repeat: int = 20) -> dict:
         out[f"baseline_{name}_map_wrong_cells"] = int(np.sum((stable != view.map.stable) & far))
         out[f"baseline_{name}_map_wrong_pct"] = round(
             100 * float(np.mean((stable != view.map.stable)[far])), 3)
+    # a longer delay, where Pade(6) is no longer good enough
+    long = wgc.design.design(None, tau=0.3, all_centers=True).pd
+    long_map = wgc.design.plane_map(long)
+    long_pade = pade_stability_map(long.plane, long_map.g1, long_map.g2)
+    far = ndimage.distance_transform_cdt(~long_map.boundary_cells, metric="taxicab") >= 2
+    out["baseline_tau_0.3_pd_map_false_stable_cells"] = int(np.sum(long_pade & ~long_map.stable & far))
+    out["baseline_tau_0.3_pd_map_wrong_pct"] = round(
+        100 * float(np.mean((long_pade != long_map.stable)[far])), 3)
     exact = result.simulation.active
     out["baseline_rms_error_pct"] = {
         k: round(100 * (rms(pade[k]) / rms(exact[k]) - 1), 3) for k in ALL_OUTPUTS}
