@@ -19,7 +19,8 @@ from werkzeug.exceptions import HTTPException
 
 from wgc.limits import MAX_REQUEST_BYTES
 
-__all__ = ["install", "content_security_policy", "SECURITY_HEADERS", "CALLBACK_PATH"]
+__all__ = ["install", "content_security_policy", "callback_body_problem", "SECURITY_HEADERS",
+           "CALLBACK_PATH"]
 
 CALLBACK_PATH = "/_dash-update-component"
 #: where our own code lives: an exception raised inside it is our bug (500), one raised
@@ -71,6 +72,10 @@ def install(app) -> None:
         if request.path == CALLBACK_PATH and request.headers.get(
                 "Content-Encoding", "identity").strip().lower() != "identity":
             return jsonify(error="compressed request bodies are not accepted"), 415
+        if request.path == CALLBACK_PATH and request.method == "POST":
+            problem = callback_body_problem(request.get_json(silent=True))
+            if problem:
+                return jsonify(error=f"malformed callback request: {problem}"), 400
         return None
 
     @server.after_request
@@ -100,6 +105,31 @@ def install(app) -> None:
         _log.error("unexpected error on %s: %s", where,
                    "".join(traceback.format_exception(error)).rstrip())
         return jsonify(error="internal error"), 500
+
+
+def callback_body_problem(body) -> str | None:
+    """What is wrong with the shape of a callback request, or None. Dash trusts the shape
+    (e.g. ``ctx.triggered_id`` splits every ``changedPropIds`` entry as a string), so a
+    body the renderer would never send is refused here, before any callback runs."""
+    if not isinstance(body, dict):
+        return "the body must be a JSON object"
+    if not isinstance(body.get("output"), str):
+        return '"output" must be a string'
+    if not isinstance(body.get("outputs"), (dict, list)):
+        return '"outputs" must be an object or a list'
+    for key in ("inputs", "state"):
+        items = body.get(key, [])
+        if not isinstance(items, list):
+            return f'"{key}" must be a list'
+        # pattern-matching inputs come as lists of such objects
+        flat = [x for item in items for x in (item if isinstance(item, list) else [item])]
+        if not all(isinstance(x, dict) and "id" in x and isinstance(x.get("property"), str)
+                   for x in flat):
+            return f'every entry of "{key}" needs an "id" and a "property"'
+    changed = body.get("changedPropIds", [])
+    if not (isinstance(changed, list) and all(isinstance(x, str) for x in changed)):
+        return '"changedPropIds" must be a list of strings'
+    return None
 
 
 def _raised_in_own_code(error: BaseException) -> bool:
