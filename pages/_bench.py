@@ -11,8 +11,8 @@ import numpy as np
 from dash._utils import to_json
 from scipy import ndimage
 
+import wgc.bench
 import wgc.design
-import wgc.stability
 from wgc.baseline import pade_simulate, pade_stability_map
 from wgc.simulate import ALL_OUTPUTS, Gains, rms
 
@@ -24,9 +24,7 @@ __all__ = ["run"]
 
 def _clear_all() -> None:
     _compute.clear_caches()
-    for f in (wgc.design.design_pd, wgc.design.design_pi, wgc.design._map_cached,
-              wgc.stability._analyze_cached):
-        f.cache_clear()
+    wgc.bench.clear_caches()
 
 
 def _median_ms(times) -> float:

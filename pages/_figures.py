@@ -13,8 +13,9 @@ active differ in lightness, width and (in the PSD) dash as well as in hue."""
 
 from __future__ import annotations
 
+import base64
+
 import numpy as np
-from _plotly_utils.utils import to_typed_array_spec
 
 __all__ = ["PASSIVE", "ACTIVE", "plane_figure", "selected_trace", "selected_patch",
            "optimum_trace", "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
@@ -63,10 +64,36 @@ def _typed(value):
     """numpy arrays -> Plotly typed arrays ``{"dtype", "bdata"}`` (compact, and nothing left
     for the JSON encoder to walk); only traces hold arrays."""
     if isinstance(value, np.ndarray):
-        return to_typed_array_spec(value)
+        return typed_array(value)
     if isinstance(value, dict):
         return {key: _typed(item) for key, item in value.items()}
     return value
+
+
+#: numpy dtype -> plotly.js typed-array code
+_TYPED = {"int8": "i1", "uint8": "u1", "int16": "i2", "uint16": "u2", "int32": "i4",
+          "uint32": "u4", "float32": "f4", "float64": "f8"}
+
+
+def typed_array(v: np.ndarray):
+    """A numpy array as Plotly's typed array ``{"dtype", "bdata"[, "shape"]}``: what
+    ``_plotly_utils.utils.to_typed_array_spec`` gives (tested), without its dataframe
+    checks, which cost more than the encoding. 64-bit integers shrink to the smallest type
+    that holds them; other dtypes (and empty arrays) become lists."""
+    if v.dtype.kind in "iu" and v.itemsize == 8 and v.size:
+        lo, hi = int(v.min()), int(v.max())
+        for bits in (8, 16, 32):
+            kind = np.dtype(f"{v.dtype.kind}{bits // 8}")
+            if np.iinfo(kind).min <= lo and hi <= np.iinfo(kind).max:
+                v = v.astype(kind)
+                break
+    code = _TYPED.get(v.dtype.name)
+    if code is None or not v.size:
+        return v.tolist()
+    out = {"dtype": code, "bdata": base64.b64encode(np.ascontiguousarray(v)).decode("ascii")}
+    if v.ndim > 1:
+        out["shape"] = str(v.shape)[1:-1]
+    return out
 
 
 def _f32(values) -> np.ndarray:

@@ -67,3 +67,19 @@ def test_bad_input_names_the_parameter(kwargs, name):
 def test_unclosed_region_is_a_region_error():
     with pytest.raises(RegionError, match="PD stage"):
         design(tau=0.0)
+
+
+def test_stable_centroid_is_the_mean_of_the_piece_nearest_the_point():
+    from wgc.centers import stable_centroid
+    g1, g2 = np.linspace(0.0, 9.0, 10), np.linspace(-40.0, 50.0, 7)   # cells (g1[j], g2[i])
+    stable = np.zeros((7, 10), dtype=bool)
+    stable[1:3, 1:4] = True          # piece A: 6 cells
+    stable[4:7, 6:9] = True          # piece B: 9 cells
+    stable[6, 9] = True              # joined to B
+    cells_b = [(i, j) for i in range(7) for j in range(10) if stable[i, j] and j >= 6]
+    expected_b = (np.mean([g1[j] for _, j in cells_b]), np.mean([g2[i] for i, _ in cells_b]))
+    assert stable_centroid(stable, g1, g2, (7.0, 20.0)) == pytest.approx(expected_b)
+    # an unstable point takes the piece nearest to it (distances relative to each axis' span)
+    assert stable_centroid(stable, g1, g2, (2.0, 5.0)) == pytest.approx((2.0, -17.5))
+    with pytest.raises(RegionError):
+        stable_centroid(np.zeros((7, 10), dtype=bool), g1, g2, (0.0, 0.0))

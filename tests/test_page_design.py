@@ -4,6 +4,7 @@ called directly, and the callbacks through Dash's HTTP dispatch (never a 500).""
 import json
 from contextvars import copy_context
 
+import numpy as np
 import pytest
 from dash import no_update
 from dash._callback_context import context_value
@@ -319,6 +320,23 @@ def test_figures_are_valid_plotly(selection, tau):
     for key in ("pd_figure", "pi_figure", "time_figure", "psd_figure"):
         assert isinstance(out[key], dict)
         _fig(out[key])
+
+
+@pytest.mark.parametrize("array", [np.arange(7, dtype=np.float32) / 3, np.linspace(-1, 1, 5),
+                                   np.arange(12, dtype=np.uint8).reshape(3, 4),
+                                   np.array([-3, 200, 5]), np.array([0, 70_000]),
+                                   np.array([2 ** 40, 1]), np.array([1, 2], dtype=np.uint64),
+                                   np.arange(6.0).reshape(2, 3)[:, ::2], np.zeros(0)])
+def test_typed_arrays_are_plotlys(array):
+    # the figures' own encoder gives what Plotly's to_typed_array_spec gives
+    from _plotly_utils.utils import to_typed_array_spec
+    from pages._figures import typed_array
+    expected = to_typed_array_spec(array)
+    got = typed_array(array)
+    if isinstance(expected, np.ndarray):   # not encodable: a list of the same values
+        assert got == expected.tolist()
+    else:
+        assert got == expected
 
 
 def test_click_sends_a_patch_for_an_unchanged_plane():

@@ -4,12 +4,13 @@ import warnings
 import control
 import numpy as np
 import pytest
+import scipy.signal
 
 from wgc import ParameterError, QuarterCar
 from wgc.baseline import pade_closed_loop, pade_simulate, passive_simulate
 from wgc.frequency import frequency_rms
 from wgc.road import road_profile
-from wgc.simulate import (ALL_OUTPUTS, Gains, _reference_recursion, _simulate, improvement_pct,
+from wgc.simulate import (ALL_OUTPUTS, Gains, _active, _reference_recursion, improvement_pct,
                           psd, rms, simulate)
 
 CAR = QuarterCar()
@@ -39,7 +40,7 @@ def test_tau_zero_matches_python_control_forced_response():
     passive = passive_simulate(CAR, road)
     for name in ALL_OUTPUTS[:4]:
         assert _relative(sim.passive[name], passive[name]) < 1e-9, name
-    # with a long delay the passive car comes out of the shared open-loop blocks
+    # the passive car is the same whatever the delay (one cached response per car and road)
     delayed = simulate(CAR, WGC, tau=0.1, road=road)
     for name in ALL_OUTPUTS[:4]:
         assert _relative(delayed.passive[name], passive[name]) < 1e-9, name
@@ -51,7 +52,7 @@ def test_fast_paths_match_the_per_sample_recursion(tau):
     # 0.024 .. 0.25: blocks of L = min(q, 50) samples (0.037: L does not divide q or N)
     road = road_profile(duration_s=2.0, seed=5)
     reference = _reference_recursion(CAR, EQ12, tau, 100.0, road.h_m, road.dt_s)
-    passive, active = _simulate(CAR, EQ12, tau, 100.0, road.h_m, road.dt_s, check=False)
+    active = _active(CAR, EQ12, tau, 100.0, road.h_m, road.dt_s, check=False)
     for i, name in enumerate(ALL_OUTPUTS):
         assert _relative(active[:, i], reference[:, i]) < 1e-10, name
 
@@ -218,6 +219,32 @@ def test_psd_in_hz_and_parseval():
         sim.psd("speed")
     with pytest.raises(ParameterError, match="nperseg"):
         psd(t, 1e-3, nperseg=4)
+
+
+@pytest.mark.parametrize("n, nperseg", [(20000, 4096), (20000, 1024), (5001, 1001), (999, 8)])
+def test_psd_is_scipy_welch(n, nperseg):
+    # the batched FFT gives scipy.signal.welch's numbers (periodic Hann, 50 % overlap,
+    # constant detrend, density, one-sided; odd segments have no Nyquist bin)
+    x = np.random.default_rng(n).standard_normal(n) + 3.0
+    f, p = psd(x, 1e-3, nperseg=nperseg)
+    f_ref, p_ref = scipy.signal.welch(x, fs=1e3, nperseg=nperseg)
+    assert np.array_equal(f, f_ref)
+    assert np.max(np.abs(p - p_ref)) < 1e-12 * p_ref.max()
+
+
+def test_passive_response_and_psd_are_shared_per_car_and_road():
+    road = road_profile(duration_s=5.0)
+    first = simulate(CAR, WGC, road=road)
+    second = simulate(CAR, EQ12, road=road, tau=0.05)
+    assert first.passive["body_acceleration"] is second.passive["body_acceleration"]
+    with pytest.raises(ValueError):
+        first.passive["body_acceleration"][0] = 1.0     # read-only: nobody can spoil the cache
+    f, both = second.psd("body_acceleration")
+    assert np.array_equal(both["passive"],
+                          psd(second.passive["body_acceleration"], road.dt_s)[1])
+    # another road is another passive response
+    other = simulate(CAR, WGC, road=road_profile(duration_s=5.0, seed=1))
+    assert not np.array_equal(other.passive["body_acceleration"], first.passive["body_acceleration"])
 
 
 def test_rms_and_improvement_helpers():

@@ -11,7 +11,7 @@ import time
 
 from . import _bench_simulation
 
-__all__ = ["median_ms", "run"]
+__all__ = ["median_ms", "run", "clear_caches"]
 
 
 def median_ms(fn, repeat: int = 20, setup=None) -> float:
@@ -29,11 +29,13 @@ def median_ms(fn, repeat: int = 20, setup=None) -> float:
     return round(1e3 * statistics.median(times), 3)
 
 
-def _clear_caches():
-    from . import design as design_module, stability
+def clear_caches() -> None:
+    """Empty every memo of the core (stages, maps, verdicts, passive responses), so that a
+    timed run does all of its work."""
+    from . import design as design_module, simulate, stability
 
     for f in (design_module.design_pd, design_module.design_pi, design_module._map_cached,
-              stability._analyze_cached):
+              stability._analyze_cached, simulate._passive_response, simulate._passive_psd):
         f.cache_clear()
 
 
@@ -45,7 +47,7 @@ def run(repeat: int = 20) -> dict:
 
     car = QuarterCar()
     out = {"repeat": repeat}
-    out["design_ms"] = median_ms(lambda: design(car), repeat, _clear_caches)
+    out["design_ms"] = median_ms(lambda: design(car), repeat, clear_caches)
     d = design(car)
     plane = pd_plane(car, 0.1)
     window = plane_window(d.pd)

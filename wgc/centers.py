@@ -72,10 +72,10 @@ def stable_centroid(stable: np.ndarray, g1_axis: np.ndarray, g2_axis: np.ndarray
     labels, count = ndimage.label(stable)
     if count == 0:
         raise RegionError("center", "no stable gains in the mapped window")
-    jj, ii = np.meshgrid(np.arange(len(g1_axis)), np.arange(len(g2_axis)))
-    dx = (g1_axis[jj] - near[0]) / np.ptp(g1_axis)
-    dy = (g2_axis[ii] - near[1]) / np.ptp(g2_axis)
-    dist = np.where(labels > 0, dx * dx + dy * dy, np.inf)
-    piece = labels.flat[np.argmin(dist)]
-    mask = labels == piece
-    return float(g1_axis[jj[mask]].mean()), float(g2_axis[ii[mask]].mean())
+    dx = (np.asarray(g1_axis) - near[0]) / np.ptp(g1_axis)
+    dy = (np.asarray(g2_axis) - near[1]) / np.ptp(g2_axis)
+    dist = np.where(labels > 0, dy[:, None] ** 2 + dx[None, :] ** 2, np.inf)
+    mask = labels == labels.flat[np.argmin(dist)]
+    cells = mask.sum()
+    return (float(mask.sum(axis=0) @ np.asarray(g1_axis) / cells),
+            float(mask.sum(axis=1) @ np.asarray(g2_axis) / cells))

@@ -27,12 +27,12 @@ def boundary(plane: GainPlane, omega) -> tuple[np.ndarray, np.ndarray]:
     Where the 2x2 system is singular (a zero of B1, B2 on the imaginary axis) the result
     is ``inf``/``nan``; callers treat those points as breaks.
     """
-    a, b0, b1, b2 = plane.terms(omega)
-    c = a + b0
-    det = b1.real * b2.imag - b2.real * b1.imag
+    (a_re, a_im), (b0_re, b0_im), (b1_re, b1_im), (b2_re, b2_im) = plane.axis_terms(omega)
+    c_re, c_im = a_re + b0_re, a_im + b0_im
+    det = b1_re * b2_im - b2_re * b1_im
     with np.errstate(divide="ignore", invalid="ignore"):
-        g1 = (-c.real * b2.imag + c.imag * b2.real) / det
-        g2 = (-b1.real * c.imag + b1.imag * c.real) / det
+        g1 = (-c_re * b2_im + c_im * b2_re) / det
+        g2 = (-b1_re * c_im + b1_im * c_re) / det
     return g1, g2
 
 

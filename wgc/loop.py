@@ -60,6 +60,23 @@ def horner(p: np.ndarray, s: np.ndarray) -> np.ndarray:
     return y
 
 
+def on_axis(p: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(Re p(j omega), Im p(j omega))`` for real coefficients ``p`` (highest power
+    first) and real ``omega``: ``p(j w) = E(-w^2) + j w O(-w^2)`` with the even and odd
+    parts of ``p``, each by Horner's rule in real arithmetic (a quarter of the complex
+    work)."""
+    omega = np.asarray(omega, dtype=float)
+    x = -omega * omega
+    ascending = np.asarray(p, dtype=float)[::-1]
+    parts = []
+    for coefficients in (ascending[0::2], ascending[1::2]):
+        y = np.full(omega.shape, coefficients[-1] if coefficients.size else 0.0)
+        for c in coefficients[-2::-1]:
+            y = y * x + c
+        parts.append(y)
+    return parts[0], omega * parts[1]
+
+
 def _trim(p: np.ndarray) -> np.ndarray:
     p = np.atleast_1d(np.asarray(p, dtype=float))
     nz = np.flatnonzero(p)
@@ -97,6 +114,20 @@ class QuasiPolynomial:
         s = np.asarray(s, dtype=complex)
         return horner(self._da, s) + horner(self._db, s) * np.exp(-self.tau * s)
 
+    def with_derivative(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """``(Delta(s), Delta'(s))`` for a small 1-D array ``s`` from one table of powers:
+        a few array operations in all, where Horner's rule takes one per coefficient (what
+        Newton's method on a dozen seeds pays for)."""
+        s = np.asarray(s, dtype=complex)
+        n = len(self.a)
+        powers = np.ones((s.size, n), dtype=complex)     # powers[:, j] = s^(n - 1 - j)
+        if n > 1:
+            powers[:, :-1] = np.cumprod(np.broadcast_to(s[:, None], (s.size, n - 1)), axis=1)[:, ::-1]
+        e = np.exp(-self.tau * s)
+        value = powers @ self.a + (powers[:, n - len(self.b):] @ self.b) * e
+        slope = powers[:, n - len(self._da):] @ self._da + (powers[:, n - len(self._db):] @ self._db) * e
+        return value, slope
+
     def terms_magnitude(self, s):
         """``|A(s)| + |B(s) e^{-tau s}|``: the scale against which a residual is small."""
         s = np.asarray(s, dtype=complex)
@@ -125,10 +156,17 @@ class GainPlane:
 
     def terms(self, omega):
         """``A, B0, B1, B2`` at ``s = j omega`` (the B's times ``e^{-j omega tau}``)."""
-        s = 1j * np.asarray(omega, dtype=float)
-        e = np.exp(-self.tau * s)
-        return (horner(self.a, s), horner(self.b0, s) * e,
-                horner(self.b1, s) * e, horner(self.b2, s) * e)
+        return tuple(re + 1j * im for re, im in self.axis_terms(omega))
+
+    def axis_terms(self, omega) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """:meth:`terms` as ``(real, imaginary)`` pairs, computed in real arithmetic."""
+        omega = np.asarray(omega, dtype=float)
+        cos, sin = np.cos(self.tau * omega), np.sin(self.tau * omega)
+        out = [on_axis(self.a, omega)]
+        for p in (self.b0, self.b1, self.b2):
+            re, im = on_axis(p, omega)                     # times cos - j sin
+            out.append((re * cos + im * sin, im * cos - re * sin))
+        return tuple(out)
 
     def real_root_line(self) -> tuple[float, float, float]:
         """``(c1, c2, c0)`` of the real-root boundary ``Delta(0) = 0``:

@@ -31,9 +31,9 @@ that no NaN, inf or overflow ever reaches the result.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
-import scipy.signal
 
 from .car import OUTPUTS, QuarterCar
 from .errors import ParameterError, check_finite, check_positive
@@ -104,16 +104,38 @@ def default_nperseg(n_samples: int) -> int:
 
 
 def psd(x, dt_s: float, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided PSD of ``x`` by ``scipy.signal.welch`` (Hann window, 50 % overlap,
-    density scaling): ``(f_hz, pxx)`` in (unit)^2/Hz.  ``nperseg`` defaults to
-    :func:`default_nperseg`."""
+    """One-sided PSD of ``x`` by Welch's method with the settings of ``scipy.signal.welch``
+    (periodic Hann window, 50 % overlap, segment means removed, density scaling):
+    ``(f_hz, pxx)`` in (unit)^2/Hz.  ``nperseg`` defaults to :func:`default_nperseg`.
+
+    The segments go through one batched FFT: the same numbers as scipy's ``welch`` to
+    rounding (tested) at a quarter of its cost, which a click pays for the active car."""
     x = np.asarray(x, dtype=float)
     dt = check_positive("dt_s", dt_s)
     if nperseg is None:
         nperseg = default_nperseg(x.size)
-    if isinstance(nperseg, bool) or not isinstance(nperseg, (int, np.integer)) or not 8 <= nperseg <= x.size:
-        raise ParameterError("nperseg", f"must be an integer between 8 and len(x) = {x.size}, got {nperseg!r}")
-    return scipy.signal.welch(x, fs=1.0 / dt, nperseg=int(nperseg))
+    _check_nperseg(nperseg, x.size)
+    nperseg = int(nperseg)
+    window, power = _hann(nperseg)
+    segments = np.lib.stride_tricks.sliding_window_view(x, nperseg)[::nperseg - nperseg // 2]
+    spectra = np.fft.rfft((segments - segments.mean(axis=1, keepdims=True)) * window, axis=1)
+    pxx = (spectra.real ** 2 + spectra.imag ** 2).mean(axis=0) * (dt / power)
+    # one-sided: every bin but 0 (and the Nyquist bin of an even segment) counts twice
+    pxx[1:None if nperseg % 2 else -1] *= 2.0
+    return np.fft.rfftfreq(nperseg, dt), pxx
+
+
+def _check_nperseg(nperseg, size: int) -> None:
+    if isinstance(nperseg, bool) or not isinstance(nperseg, (int, np.integer)) or not 8 <= nperseg <= size:
+        raise ParameterError("nperseg", f"must be an integer between 8 and len(x) = {size}, got {nperseg!r}")
+
+
+@lru_cache(maxsize=8)
+def _hann(n: int) -> tuple[np.ndarray, float]:
+    """The periodic Hann window of ``n`` samples and its power ``sum w^2``."""
+    window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)
+    window.setflags(write=False)
+    return window, float(window @ window)
 
 
 def delay_steps(tau: float, dt_s: float) -> int:
@@ -354,11 +376,7 @@ def _active_short_delay(f, g, h_row, c6, d, q, h, dt, check):
 
 
 def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
-    """q >= _AUGMENT_BELOW: blocks of L <= q samples, the delayed input known per block.
-
-    Returns the passive and the active outputs: both come from the same open-loop block
-    matrices (the passive car is the open loop with w = 0).
-    """
+    """q >= _AUGMENT_BELOW: blocks of L <= q samples, the delayed input known per block."""
     phi, gamma0, gamma1 = _foh(f, g, dt)
     c_u = np.vstack([c6, h_row])                      # plant outputs and u
     d_u = np.vstack([d, [[0.0, 0.0]]])
@@ -376,12 +394,7 @@ def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
     road_windows = blocks.windows(h)
     road_drive = _product(road_windows, np.hstack([ty[:, p - 1, :, 0].T, e_end[:, :, 0].T]))
 
-    # passive: the same open loop with w = 0
     phi_l = blocks.phi_l
-    passive_starts = _carry(phi_l, road_drive[:, length:])
-    passive = (_product(passive_starts, py_plant.T)
-               + _product(road_windows, ty_plant_h.T)).reshape(-1, p - 1)[:n_samples]
-
     # one step per block: u[k0 + 1 .. k0 + L] (the last one, u at the next block's start,
     # is H x[k0 + L]) and x[k0 + L], from x[k0], the road and the delayed u
     road_drive = np.hstack([road_drive[:, 1:length],
@@ -406,26 +419,38 @@ def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
     w = u_line[:n_done]
     active = (_product(starts[:done], py_plant.T) + _product(road_windows[:done], ty_plant_h.T)
               + _product(blocks.windows(w), ty_plant_w.T)).reshape(-1, p - 1)[:n_done]
-    return passive, np.column_stack([active, w])
+    return np.column_stack([active, w])
 
 
-def _simulate(car, gains, tau, n_filter, h, dt, check, active=True):
-    """``(passive, active)`` output columns (:data:`ALL_OUTPUTS` order); active is None
-    unless asked for."""
+def _active(car, gains, tau, n_filter, h, dt, check) -> np.ndarray:
+    """The active car's output columns (:data:`ALL_OUTPUTS` order); fewer rows when
+    ``check`` stops an unstable loop early."""
     f, g, h_row, c6, d = _open_loop(car, gains, n_filter)
     q = delay_steps(tau, dt)
     with np.errstate(over="ignore", invalid="ignore"):
-        if active and q >= _AUGMENT_BELOW:
-            passive, out = _long_delay(f, g, h_row, c6, d, q, h, dt, check)
-        else:
-            passive = _passive(car, h, dt)
-            if not active:
-                out = None
-            elif q == 0:
-                out = _active_undelayed(f, g, h_row, c6, d, h, dt, check)
-            else:
-                out = _active_short_delay(f, g, h_row, c6, d, q, h, dt, check)
-    return np.column_stack([passive, np.zeros(h.size)]), out
+        if q >= _AUGMENT_BELOW:
+            return _long_delay(f, g, h_row, c6, d, q, h, dt, check)
+        if q == 0:
+            return _active_undelayed(f, g, h_row, c6, d, h, dt, check)
+        return _active_short_delay(f, g, h_row, c6, d, q, h, dt, check)
+
+
+@lru_cache(maxsize=8)
+def _passive_response(car: QuarterCar, road: RoadProfile) -> tuple[dict, dict]:
+    """The passive car on ``road`` (its arrays are read-only, so the profile object is the
+    key): ``(outputs, rms)``, shared by every simulation of the same car and road, e.g.
+    each click on a plane."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        columns = _passive(car, road.h_m, road.dt_s)
+    outputs = _as_dict(np.column_stack([columns, np.zeros(road.h_m.size)]))
+    return outputs, _rms_all(outputs)
+
+
+@lru_cache(maxsize=32)
+def _passive_psd(car: QuarterCar, road: RoadProfile, output: str, nperseg: int) -> np.ndarray:
+    pxx = psd(_passive_response(car, road)[0][output], road.dt_s, nperseg=nperseg)[1]
+    pxx.setflags(write=False)
+    return pxx
 
 
 def _reference_recursion(car, gains, tau, n_filter, h, dt) -> np.ndarray:
@@ -520,7 +545,10 @@ class Simulation:
         if output not in ALL_OUTPUTS:
             raise ParameterError("output", f"must be one of {', '.join(ALL_OUTPUTS)}, got {output!r}")
         nperseg = default_nperseg(self.t_s.size) if nperseg is None else nperseg
-        f_hz, passive = psd(self.passive[output], self.dt_s, nperseg=nperseg)
+        _check_nperseg(nperseg, self.t_s.size)
+        f_hz = np.fft.rfftfreq(int(nperseg), self.dt_s)
+        # the passive car's PSD is the same for every simulation on this car and road
+        passive = _passive_psd(self.car, self.road, output, int(nperseg))
         active = None
         if self.active is not None and self.cut_at_s is None:
             active = psd(self.active[output], self.dt_s, nperseg=nperseg)[1]
@@ -544,8 +572,8 @@ def _as_dict(columns: np.ndarray) -> dict:
     return out
 
 
-def _first_insane(active: np.ndarray, passive: np.ndarray, car: QuarterCar) -> int | None:
-    peaks = np.abs(passive[:, :4]).max(axis=0)
+def _first_insane(active: np.ndarray, passive: dict, car: QuarterCar) -> int | None:
+    peaks = np.array([np.abs(passive[name]).max() for name in OUTPUTS])
     sd, td = OUTPUTS.index("suspension_deflection"), OUTPUTS.index("tire_deflection")
     force_scale = car.k1 * peaks[sd] + car.k2 * peaks[td]
     limits = _SANE_FACTOR * np.append(peaks, force_scale)
@@ -601,16 +629,15 @@ def simulate(car: QuarterCar, gains: Gains, *, tau: float = 0.1, road: RoadProfi
     report = closed_loop_stability(car, gains, tau, n_filter)
     stable = bool(report.stable)
     h = road.h_m
-    passive_columns, active_columns = _simulate(car, gains, tau, n_filter, h, dt, check=not stable,
-                                                active=stable or simulate_unstable)
-    passive = _as_dict(passive_columns)
-    rms_values = {"passive": _rms_all(passive), "active": None}
+    passive, passive_rms = _passive_response(car, road)
+    rms_values = {"passive": dict(passive_rms), "active": None}
     active = None
     cut_at_s = None
     improvement = None
-    if active_columns is not None:
+    if stable or simulate_unstable:
+        active_columns = _active(car, gains, tau, n_filter, h, dt, check=not stable)
         if not stable:
-            cut = _first_insane(active_columns, passive_columns, car)
+            cut = _first_insane(active_columns, passive, car)
             if cut is None and active_columns.shape[0] < h.size:
                 cut = active_columns.shape[0]
             if cut is not None:

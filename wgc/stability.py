@@ -67,24 +67,36 @@ def _base_grid(radius: float, tau: float) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def _turn(f, w0: float, w1: float, v0: complex, v1: complex, depth: int = 5) -> float:
-    """Phase change of ``f`` from ``w0`` to ``w1``, split until every piece turns by less
-    than pi/4 (so the principal value of each piece is its true turn)."""
-    t = float(np.angle(v1 / v0))
-    if abs(t) <= _MAX_TURN or depth == 0:
-        return t
-    w = np.linspace(w0, w1, 9)
-    v = f(w)
-    v[0], v[-1] = v0, v1
-    return sum(_turn(f, w[k], w[k + 1], v[k], v[k + 1], depth - 1) for k in range(8))
+#: splits of a fast-turning step (each into 8); after the last, the turns are taken as they are
+_SPLITS = 5
 
 
 def _phase_sum(f, omega: np.ndarray, values: np.ndarray) -> float:
-    """Continuous phase change of ``f(omega)`` along the grid, refined where it turns fast."""
+    """Continuous phase change of ``f(omega)`` along the grid: a step that turns by more
+    than pi/4 is split in 8, up to :data:`_SPLITS` times, until every piece turns by less
+    (so the principal value of each piece is its true turn). All the steps of one round
+    are split together: one evaluation of ``f`` per round."""
     turn = np.angle(values[1:] / values[:-1])
-    for k in np.flatnonzero(np.abs(turn) > _MAX_TURN):
-        turn[k] = _turn(f, omega[k], omega[k + 1], values[k], values[k + 1])
-    return float(turn.sum())
+    fast = np.abs(turn) > _MAX_TURN
+    total = float(turn[~fast].sum())
+    w0, w1, v0, v1 = omega[:-1][fast], omega[1:][fast], values[:-1][fast], values[1:][fast]
+    fractions = np.arange(1, 8) / 8.0
+    for split in range(_SPLITS):
+        if not w0.size:
+            break
+        w = np.empty((w0.size, 9))
+        w[:, 0], w[:, -1] = w0, w1
+        w[:, 1:-1] = w0[:, None] + (w1 - w0)[:, None] * fractions
+        v = np.empty((w0.size, 9), dtype=complex)
+        v[:, 0], v[:, -1] = v0, v1
+        v[:, 1:-1] = f(w[:, 1:-1].ravel()).reshape(-1, 7)
+        turn = np.angle(v[:, 1:] / v[:, :-1])
+        fast = np.abs(turn) > _MAX_TURN
+        if split == _SPLITS - 1:
+            fast[:] = False
+        total += float(turn[~fast].sum())
+        w0, w1, v0, v1 = w[:, :-1][fast], w[:, 1:][fast], v[:, :-1][fast], v[:, 1:][fast]
+    return total
 
 
 def _tail_phase(a_roots: np.ndarray, radius: float, ratio) -> np.ndarray:
@@ -202,7 +214,8 @@ def _newton(qp: QuasiPolynomial, s: np.ndarray, iterations: int = 12) -> tuple[n
     for _ in range(iterations):
         x = s[active]
         with np.errstate(all="ignore"):
-            step = qp(x) / qp.derivative(x)
+            value, slope = qp.with_derivative(x)
+            step = value / slope
         bad = ~np.isfinite(step)
         step[bad] = 0
         s[active] = x - step
@@ -380,38 +393,77 @@ def _check_window(name: str, lim) -> tuple[float, float]:
     return lo, hi
 
 
+#: the narrowest omega step (relative) of the maps' locus samples
+_FINEST_STEP = 1e-9
+
+
 def _branches(plane: GainPlane, box: tuple[float, float, float, float], cell: tuple[float, float],
               omega_end: float):
-    """Dense samples of all locus branches that can reach the window, with NaN breaks."""
+    """Dense samples of all locus branches that can reach the window, with NaN breaks.
+
+    A segment that may touch the window and is longer than half a cell is split (into at
+    most 64 pieces per round, 8 rounds); only the pieces of split segments are looked at
+    again, and the samples come back in order of omega (the locus's one parameter). A
+    segment narrower than ``_FINEST_STEP`` in relative omega is not split: what is still
+    long then jumps across a pole of the locus (through infinity, not the window)."""
     x0, x1, y0, y1 = box
     dx, dy = cell
     nx, ny = (x1 - x0) / dx, (y1 - y0) / dy
-    omega = np.linspace(omega_end / 6000, omega_end, 6000)
-    g1, g2 = boundary(plane, omega)
-    for _ in range(8):
-        u, v = (g1 - x0) / dx, (g2 - y0) / dy
+
+    def cells(g1, g2):
+        return (g1 - x0) / dx, (g2 - y0) / dy
+
+    def long_segments(w, u, v, valid=None):
+        """Indices of the segments ``(k, k + 1)`` that touch the window and are long."""
         # a segment may cross the window even when both ends lie outside it: test its box
         lo_u, hi_u = np.fmin(u[1:], u[:-1]), np.fmax(u[1:], u[:-1])
         lo_v, hi_v = np.fmin(v[1:], v[:-1]), np.fmax(v[1:], v[:-1])
         with np.errstate(invalid="ignore"):
             touch = (hi_u > -2) & (lo_u < nx + 2) & (hi_v > -2) & (lo_v < ny + 2)
             length = np.hypot(np.diff(u), np.diff(v))
-            long = touch & ~(length < 0.5)
-        if not long.any():
+            long = touch & ~(length < 0.5) & (np.diff(w) > _FINEST_STEP * w[1:])
+        if valid is not None:
+            long &= valid
+        return np.flatnonzero(long), length
+
+    omega = np.linspace(omega_end / 6000, omega_end, 6000)
+    g1, g2 = boundary(plane, omega)
+    found_w, found_1, found_2 = [omega], [g1], [g2]
+    w, (u, v) = omega, cells(g1, g2)
+    k, length = long_segments(w, u, v)
+    for _ in range(8):
+        if not k.size:
             break
-        k = np.flatnonzero(long)
         pieces = np.minimum(np.ceil(np.nan_to_num(length[k], nan=64, posinf=64) / 0.4), 64).astype(int)
         # pieces[i] - 1 new samples evenly inside segment k[i], all at once
         owner = np.repeat(np.arange(k.size), pieces - 1)
         first = np.cumsum(pieces - 1) - (pieces - 1)
         fraction = (np.arange(owner.size) - first[owner] + 1) / pieces[owner]
-        extra = omega[k][owner] + fraction * (omega[k + 1] - omega[k])[owner]
+        extra = w[k][owner] + fraction * (w[k + 1] - w[k])[owner]
         e1, e2 = boundary(plane, extra)
-        where = k[owner] + 1  # np.insert keeps the order of equal positions
-        omega = np.insert(omega, where, extra)
-        g1 = np.insert(g1, where, e1)
-        g2 = np.insert(g2, where, e2)
-    u, v = (g1 - x0) / dx, (g2 - y0) / dy
+        found_w.append(extra)
+        found_1.append(e1)
+        found_2.append(e2)
+        # the chains [start, new samples, end] of the split segments, one after another
+        starts = np.cumsum(pieces + 1) - (pieces + 1)
+        size = int(np.sum(pieces + 1))
+        eu, ev = cells(e1, e2)
+        cw, cu, cv = (np.empty(size) for _ in range(3))
+        inner = np.ones(size, dtype=bool)
+        inner[starts] = inner[starts + pieces] = False
+        for target, ends, new in ((cw, w, extra), (cu, u, eu), (cv, v, ev)):
+            target[starts] = ends[k]
+            target[starts + pieces] = ends[k + 1]
+            target[inner] = new
+        valid = np.ones(size - 1, dtype=bool)
+        valid[(starts + pieces)[:-1]] = False     # no segment from one chain to the next
+        w, u, v = cw, cu, cv
+        k, length = long_segments(w, u, v, valid)
+    order = np.argsort(np.concatenate(found_w), kind="stable")
+    omega = np.concatenate(found_w)[order]
+    g1 = np.concatenate(found_1)[order]
+    g2 = np.concatenate(found_2)[order]
+    u, v = cells(g1, g2)
     inside = (u > -2) & (u < nx + 2) & (v > -2) & (v < ny + 2) & np.isfinite(u) & np.isfinite(v)
     length = np.hypot(np.diff(u), np.diff(v))
     # a segment still long after refinement jumps across a pole of the locus: a break
