@@ -151,6 +151,13 @@ class Result:
         return self.loop is not None and bool(self.loop.stable)
 
 
+def _centre_verdicts(stage, verdict) -> dict:
+    """Every centre's verdict: the chosen one's is the stage's own report, the others'
+    ``verdict(gains)``."""
+    return {rule: stage.report if rule == stage.center else verdict(tuple(map(float, g)))
+            for rule, g in stage.centers.items() if g is not None}
+
+
 def _selected(state: dict, stage_name: str, stage) -> tuple[tuple[float, float], str]:
     chosen = state.get(stage_name)
     if chosen is None:
@@ -183,8 +190,7 @@ def _compute(state: dict) -> tuple[Result | None, dict[str, str]]:
     pd_gains, pd_source = _selected(state, "pd", pd_stage)
     pd_view = StageView(
         stage=pd_stage, map=pd_map,
-        centre_verdicts={rule: _inner_centre(car, tau, *map(float, g))
-                         for rule, g in pd_stage.centers.items() if g is not None},
+        centre_verdicts=_centre_verdicts(pd_stage, lambda g: _inner_centre(car, tau, *g)),
         selected=pd_gains, source=pd_source, verdict=_inner_verdict(car, tau, *pd_gains))
 
     pi_view, pi_error = None, None
@@ -198,8 +204,8 @@ def _compute(state: dict) -> tuple[Result | None, dict[str, str]]:
         pi_gains, pi_source = _selected(state, "pi", pi_stage)
         pi_view = StageView(
             stage=pi_stage, map=pi_map,
-            centre_verdicts={rule: _loop_centre(car, tau, *pd_gains, *map(float, g))
-                             for rule, g in pi_stage.centers.items() if g is not None},
+            centre_verdicts=_centre_verdicts(
+                pi_stage, lambda g: _loop_centre(car, tau, *pd_gains, *g)),
             selected=pi_gains, source=pi_source,
             verdict=_loop_verdict(car, tau, *pd_gains, *pi_gains))
     elif state.get("pi") is not None:

@@ -242,6 +242,10 @@ def test_passive_response_and_psd_are_shared_per_car_and_road():
     f, both = second.psd("body_acceleration")
     assert np.array_equal(both["passive"],
                           psd(second.passive["body_acceleration"], road.dt_s)[1])
+    # the road's share of the active response is memoised too: the same numbers as afresh
+    fresh = _active(CAR, WGC, 0.1, 100.0, road.h_m, road.dt_s, check=False)
+    for i, name in enumerate(ALL_OUTPUTS):
+        assert np.array_equal(first.active[name], fresh[:, i]), name
     # another road is another passive response
     other = simulate(CAR, WGC, road=road_profile(duration_s=5.0, seed=1))
     assert not np.array_equal(other.passive["body_acceleration"], first.passive["body_acceleration"])

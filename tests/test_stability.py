@@ -143,3 +143,22 @@ def test_work_is_bounded_for_long_delays_and_stiff_cars():
         roots = rep.rightmost_roots  # true roots, on the right side of the axis if unstable
         assert np.all(np.abs(qp(roots)) < 1e-8 * qp.terms_magnitude(roots))
         assert (roots.real.max() > 0) == (rep.rhp_roots > 0)
+
+
+@pytest.mark.parametrize("tau", [0.0, 0.05, 0.1, 0.3])
+def test_analyze_counts_agree_with_the_plain_count(tau):
+    # a stable report counts on the shifted quasi-polynomial, an unstable one on the plain
+    # one; both must give what rhp_count gives, and the verdict must agree with the roots
+    rng = np.random.default_rng(int(tau * 100))
+    car = QuarterCar()
+    seen = set()
+    for _ in range(40):
+        qp = closed_loop(car, tau, rng.uniform(-3000, 8000), rng.uniform(-2500, 500),
+                         rng.uniform(-6000, 2000), rng.uniform(-40000, 5000))
+        rep = analyze(qp)
+        assert rep.rhp_roots == rhp_count(qp)
+        assert rep.stable == (rep.rhp_roots == 0)
+        if rep.abscissa_certified:
+            assert (rep.spectral_abscissa < 0) == rep.stable
+        seen.add(rep.stable)
+    assert seen == {True, False}

@@ -155,9 +155,21 @@ def delay_steps(tau: float, dt_s: float) -> int:
 
 def _open_loop(car: QuarterCar, gains: Gains, n_filter: float):
     """Plant + controller: ``X' = F X + G [h, w]``, ``u = H X``, plant outputs
-    ``C X + D [h, w]`` (state ``z1, z2, z1', z2', xd, xi``)."""
+    ``C X + D [h, w]`` (state ``z1, z2, z1', z2', xd, xi``). Only ``H`` depends on the
+    gains."""
+    f, g, c6, d = _plant_and_filter(car, n_filter)
+    deflection = c6[OUTPUTS.index("suspension_deflection"), :4]   # y = z1 - z2, no feedthrough
+    h = -np.concatenate([(gains.kf + n_filter * gains.kd + gains.kp) * deflection,
+                         [-gains.kd * n_filter ** 2, gains.ki]])
+    return f, g, h, c6, d
+
+
+@lru_cache(maxsize=16)
+def _plant_and_filter(car: QuarterCar, n_filter: float):
+    """``F, G, C, D`` of :func:`_open_loop` (read-only): the plant, the derivative filter's
+    state and the integrator's."""
     a, b, c, d = car.state_matrices()
-    deflection = c[OUTPUTS.index("suspension_deflection")]   # y = z1 - z2, no feedthrough
+    deflection = c[OUTPUTS.index("suspension_deflection")]
     f = np.zeros((6, 6))
     f[:4, :4] = a
     f[4, :4] = deflection
@@ -165,10 +177,11 @@ def _open_loop(car: QuarterCar, gains: Gains, n_filter: float):
     f[5, :4] = deflection
     g = np.zeros((6, 2))
     g[:4] = b
-    h = -np.concatenate([(gains.kf + n_filter * gains.kd + gains.kp) * deflection,
-                         [-gains.kd * n_filter ** 2, gains.ki]])
     c6 = np.hstack([c, np.zeros((4, 2))])
-    return f, g, h, c6, d
+    d = np.array(d, dtype=float)
+    for array in (f, g, c6, d):
+        array.setflags(write=False)
+    return f, g, c6, d
 
 
 def expm_small(a: np.ndarray) -> np.ndarray:
@@ -375,32 +388,71 @@ def _active_short_delay(f, g, h_row, c6, d, q, h, dt, check):
     return blocks.outputs(blocks.starts(windows, check), windows, h.size)
 
 
-def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
-    """q >= _AUGMENT_BELOW: blocks of L <= q samples, the delayed input known per block."""
-    phi, gamma0, gamma1 = _foh(f, g, dt)
-    c_u = np.vstack([c6, h_row])                      # plant outputs and u
-    d_u = np.vstack([d, [[0.0, 0.0]]])
-    blocks = _Blocks(phi, gamma0, gamma1, c_u, d_u, min(q, _BLOCK))
-    length, p, n = blocks.length, blocks.p, blocks.n
-    n_samples = h.size
-    n_blocks = -(-n_samples // length)
-    # split the block matrices by input (h, w) and by output (plant, u)
-    ty = blocks.ty.reshape(length, p, length + 1, 2)
-    e_end = blocks.e_end.reshape(n, length + 1, 2)
-    py = blocks.py.reshape(length, p, n)
-    ty_plant_h = ty[:, :p - 1, :, 0].reshape(length * (p - 1), length + 1)
-    ty_plant_w = ty[:, :p - 1, :, 1].reshape(length * (p - 1), length + 1)
-    py_plant = py[:, :p - 1].reshape(length * (p - 1), n)
-    road_windows = blocks.windows(h)
-    road_drive = _product(road_windows, np.hstack([ty[:, p - 1, :, 0].T, e_end[:, :, 0].T]))
+class _OpenLoopBlocks:
+    """The open loop's block matrices for blocks of ``L`` samples, with the plant outputs
+    and the whole state as outputs. They do not depend on the gains (only ``u = H X``
+    does), so one set serves every simulation of a car, filter, step and block length."""
 
-    phi_l = blocks.phi_l
+    def __init__(self, car: QuarterCar, n_filter: float, dt: float, length: int):
+        f, g, c6, d = _plant_and_filter(car, n_filter)
+        n = f.shape[0]
+        self.blocks = blocks = _Blocks(*_foh(f, g, dt), np.vstack([c6, np.eye(n)]),
+                                       np.vstack([d, np.zeros((n, 2))]), length)
+        length, p = blocks.length, blocks.p
+        plant = p - n
+        self.length, self.n, self.plant = length, n, plant
+        ty = blocks.ty.reshape(length, p, length + 1, 2)
+        py = blocks.py.reshape(length, p, n)
+        e_end = blocks.e_end.reshape(n, length + 1, 2)
+        self.ty_plant_h = np.ascontiguousarray(ty[:, :plant, :, 0].reshape(length * plant, length + 1))
+        self.ty_plant_w = np.ascontiguousarray(ty[:, :plant, :, 1].reshape(length * plant, length + 1))
+        self.py_plant = np.ascontiguousarray(py[:, :plant].reshape(length * plant, n))
+        # the state at each sample of a block from the road (h) and the delayed input (w)
+        self.road_to_state = np.ascontiguousarray(
+            np.hstack([ty[:, plant:, :, 0].reshape(length * n, length + 1).T, e_end[:, :, 0].T]))
+        self.ty_state_w = ty[:, plant:, :, 1]           # (L, n, L + 1)
+        self.py_state = py[:, plant:]                   # (L, n, n): Phi^j
+        self.e_end_w = e_end[:, :, 1]
+        self.phi_l = blocks.phi_l
+
+    def road_terms(self, h: np.ndarray):
+        """What the road contributes, for any gains: its input windows, the plant outputs
+        at every sample, and the state at every sample and at each block's end."""
+        windows = self.blocks.windows(h)
+        return windows, _product(windows, self.ty_plant_h.T), _product(windows, self.road_to_state)
+
+
+@lru_cache(maxsize=16)
+def _open_loop_blocks(car: QuarterCar, n_filter: float, dt: float, length: int) -> _OpenLoopBlocks:
+    return _OpenLoopBlocks(car, n_filter, dt, length)
+
+
+@lru_cache(maxsize=8)
+def _road_terms(car: QuarterCar, n_filter: float, road: RoadProfile, length: int):
+    """:meth:`_OpenLoopBlocks.road_terms` of a road profile (its arrays are read-only)."""
+    return _open_loop_blocks(car, n_filter, road.dt_s, length).road_terms(road.h_m)
+
+
+def _long_delay(car, n_filter, h_row, q, h, dt, check, road=None):
+    """q >= _AUGMENT_BELOW: blocks of L <= q samples, the delayed input known per block.
+    ``road``: the profile ``h`` comes from, whose contribution is then memoised."""
+    ol = _open_loop_blocks(car, n_filter, dt, min(q, _BLOCK))
+    length, n = ol.length, ol.n
+    if road is not None:
+        windows, road_plant, road_state = _road_terms(car, n_filter, road, min(q, _BLOCK))
+    else:
+        windows, road_plant, road_state = ol.road_terms(h)
+    n_samples = h.size
+    n_blocks = windows.shape[0]
     # one step per block: u[k0 + 1 .. k0 + L] (the last one, u at the next block's start,
     # is H x[k0 + L]) and x[k0 + L], from x[k0], the road and the delayed u
-    road_drive = np.hstack([road_drive[:, 1:length],
-                            road_drive[:, length:] @ h_row[:, None], road_drive[:, length:]])
-    on_state = np.vstack([py[1:, p - 1], h_row @ phi_l, phi_l])
-    on_delayed = np.vstack([ty[1:, p - 1, :, 1], h_row @ e_end[:, :, 1], e_end[:, :, 1]])
+    road_u = road_state[:, :length * n].reshape(n_blocks, length, n) @ h_row
+    road_end = road_state[:, length * n:]
+    road_drive = np.hstack([road_u[:, 1:], road_end @ h_row[:, None], road_end])
+    phi_l = ol.phi_l
+    on_state = np.vstack([np.einsum("i,lij->lj", h_row, ol.py_state[1:]), h_row @ phi_l, phi_l])
+    on_delayed = np.vstack([np.einsum("i,lij->lj", h_row, ol.ty_state_w[1:]),
+                            h_row @ ol.e_end_w, ol.e_end_w])
     u_line = np.zeros(q + n_blocks * length + 1)      # u_line[q + k] = u[k]; at rest before 0
     starts = np.empty((n_blocks, n))
     x = np.zeros(n)
@@ -417,19 +469,20 @@ def _long_delay(f, g, h_row, c6, d, q, h, dt, check):
             break
     n_done = min(done * length, n_samples)
     w = u_line[:n_done]
-    active = (_product(starts[:done], py_plant.T) + _product(road_windows[:done], ty_plant_h.T)
-              + _product(blocks.windows(w), ty_plant_w.T)).reshape(-1, p - 1)[:n_done]
+    active = (_product(starts[:done], ol.py_plant.T) + road_plant[:done]
+              + _product(ol.blocks.windows(w), ol.ty_plant_w.T)).reshape(-1, ol.plant)[:n_done]
     return np.column_stack([active, w])
 
 
-def _active(car, gains, tau, n_filter, h, dt, check) -> np.ndarray:
+def _active(car, gains, tau, n_filter, h, dt, check, road=None) -> np.ndarray:
     """The active car's output columns (:data:`ALL_OUTPUTS` order); fewer rows when
-    ``check`` stops an unstable loop early."""
+    ``check`` stops an unstable loop early. ``road``: the profile of ``h``, if any (its
+    share of the work is then memoised)."""
     f, g, h_row, c6, d = _open_loop(car, gains, n_filter)
     q = delay_steps(tau, dt)
     with np.errstate(over="ignore", invalid="ignore"):
         if q >= _AUGMENT_BELOW:
-            return _long_delay(f, g, h_row, c6, d, q, h, dt, check)
+            return _long_delay(car, n_filter, h_row, q, h, dt, check, road)
         if q == 0:
             return _active_undelayed(f, g, h_row, c6, d, h, dt, check)
         return _active_short_delay(f, g, h_row, c6, d, q, h, dt, check)
@@ -635,7 +688,7 @@ def simulate(car: QuarterCar, gains: Gains, *, tau: float = 0.1, road: RoadProfi
     cut_at_s = None
     improvement = None
     if stable or simulate_unstable:
-        active_columns = _active(car, gains, tau, n_filter, h, dt, check=not stable)
+        active_columns = _active(car, gains, tau, n_filter, h, dt, check=not stable, road=road)
         if not stable:
             cut = _first_insane(active_columns, passive, car)
             if cut is None and active_columns.shape[0] < h.size:

@@ -300,9 +300,13 @@ def _certified(qp: QuasiPolynomial, roots: np.ndarray) -> bool:
     right-half-plane roots than are listed.)"""
     if roots.size == 0:
         return False
+    return rhp_count(shifted(qp, _certified_shift(roots))) == 0
+
+
+def _certified_shift(roots: np.ndarray) -> float:
+    """Where :func:`_certified` counts: just right of the rightmost root found."""
     sigma = float(roots.real.max())
-    margin = 1e-6 * (1 + abs(sigma)) + 1e-9 * (1 + np.abs(roots).max())
-    return rhp_count(shifted(qp, sigma + margin)) == 0
+    return sigma + 1e-6 * (1 + abs(sigma)) + 1e-9 * (1 + np.abs(roots).max())
 
 
 @dataclass(frozen=True, eq=False)
@@ -340,7 +344,6 @@ def analyze(qp: QuasiPolynomial, count: int = 6) -> StabilityReport:
 @lru_cache(maxsize=2048)
 def _analyze_cached(a: bytes, b: bytes, tau: float, count: int) -> StabilityReport:
     qp = QuasiPolynomial(np.frombuffer(a), np.frombuffer(b), tau)
-    z = rhp_count(qp)
     roots = _refine(qp, _pade_seeds(qp), count)
     certified = _certified(qp, roots)
     m = _collocation(qp)
@@ -356,6 +359,9 @@ def _analyze_cached(a: bytes, b: bytes, tau: float, count: int) -> StabilityRepo
     abscissa = float(roots.real.max()) if roots.size else -np.inf
     # a root on the imaginary axis (to rounding) is not stable
     marginal = abscissa > -1e-9 * (1 + (np.abs(roots).max() if roots.size else 0))
+    # a certified abscissa left of the axis is a count already: shifted to just right of it,
+    # the quasi-polynomial has no root in its right half-plane, so none has Re s >= 0
+    z = 0 if certified and _certified_shift(roots) < 0 else rhp_count(qp)
     roots.setflags(write=False)
     return StabilityReport(stable=(z == 0 and not marginal), rhp_roots=z, spectral_abscissa=abscissa,
                            rightmost_roots=roots, abscissa_certified=certified)
