@@ -106,3 +106,13 @@ def test_subnormal_step_is_a_grid_cap_error_not_an_overflow():
     # found by tests/test_fuzz.py: 10 / 1e-320 is inf, and int(inf) raised OverflowError
     with pytest.raises(ParameterError, match="grid points"):
         omega_grid(1e-320, 10.0)
+
+
+def test_scalar_residual_is_the_vectorised_one():
+    # the root finder's plain-Python residual gives what boundary + real_root_residual give
+    from wgc.locus import _residual_at
+    for plane in (pd_plane(QuarterCar(), 0.1), pi_plane(QuarterCar(), 0.1, 5767.1, -1394.8)):
+        omega = np.linspace(0.05, 40.0, 97)
+        expected = real_root_residual(plane, *boundary(plane, omega))
+        got = np.array([_residual_at(plane)(w) for w in omega])
+        assert np.allclose(got, expected, rtol=1e-10, atol=1e-9 * np.abs(expected).max())

@@ -9,6 +9,8 @@ every omega at once by Cramer's rule. ``omega = 0`` gives the real-root boundary
 
 from __future__ import annotations
 
+import cmath
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,12 +30,43 @@ def boundary(plane: GainPlane, omega) -> tuple[np.ndarray, np.ndarray]:
     is ``inf``/``nan``; callers treat those points as breaks.
     """
     (a_re, a_im), (b0_re, b0_im), (b1_re, b1_im), (b2_re, b2_im) = plane.axis_terms(omega)
-    c_re, c_im = a_re + b0_re, a_im + b0_im
-    det = b1_re * b2_im - b2_re * b1_im
     with np.errstate(divide="ignore", invalid="ignore"):
-        g1 = (-c_re * b2_im + c_im * b2_re) / det
-        g2 = (-b1_re * c_im + b1_im * c_re) / det
-    return g1, g2
+        return _cramer(a_re + b0_re, a_im + b0_im, b1_re, b1_im, b2_re, b2_im)
+
+
+def _cramer(c_re, c_im, b1_re, b1_im, b2_re, b2_im):
+    """``(g1, g2)`` solving ``g1 B1 + g2 B2 = -C`` in real and imaginary parts."""
+    det = b1_re * b2_im - b2_re * b1_im
+    return (-c_re * b2_im + c_im * b2_re) / det, (-b1_re * c_im + b1_im * c_re) / det
+
+
+def _residual_at(plane: GainPlane):
+    """The real-root residual of the boundary point at one omega, in plain Python
+    arithmetic: the root finder calls it a dozen times per locus, and numpy's overhead on
+    one-element arrays is ten times the arithmetic."""
+    a, b0, b1, b2 = ([float(c) for c in p] for p in (plane.a, plane.b0, plane.b1, plane.b2))
+    c1, c2, c0 = plane.real_root_line()
+    norm = math.hypot(c1, c2)
+    tau = plane.tau
+
+    def value(p, s):
+        y = 0j
+        for c in p:
+            y = y * s + c
+        return y
+
+    def residual(w: float) -> float:
+        s = 1j * w
+        e = cmath.exp(-tau * s)
+        c = value(a, s) + value(b0, s) * e
+        v1, v2 = value(b1, s) * e, value(b2, s) * e
+        try:
+            g1, g2 = _cramer(c.real, c.imag, v1.real, v1.imag, v2.real, v2.imag)
+        except ZeroDivisionError:
+            return math.nan
+        return (c1 * g1 + c2 * g2 + c0) / norm
+
+    return residual
 
 
 def real_root_residual(plane: GainPlane, g1, g2):
@@ -78,10 +111,7 @@ def first_return(plane: GainPlane, step: float, *, stage: str = "stage",
     pole = poles(plane)
     pole = pole[0] if pole.size else np.inf
 
-    def f(w):
-        x, y = boundary(plane, np.array([w]))
-        return float(real_root_residual(plane, x, y)[0])
-
+    f = _residual_at(plane)
     ref = 0.0
     scale = None
     begin, chunk = 1, 512
