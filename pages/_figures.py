@@ -17,7 +17,7 @@ import base64
 
 import numpy as np
 
-__all__ = ["PASSIVE", "ACTIVE", "plane_figure", "selected_trace", "selected_patch",
+__all__ = ["PASSIVE", "ACTIVE", "plane_figure", "thinned", "DRAWN_SPACING_CELLS", "selected_trace", "selected_patch",
            "optimum_trace", "empty_plane", "time_figure", "psd_figure", "empty_figure", "TIME_ROWS",
            "CENTRE_STYLE", "OPTIMUM_STYLE"]
 
@@ -101,6 +101,38 @@ def _f32(values) -> np.ndarray:
     return np.asarray(values, dtype=np.float32)
 
 
+#: drawn locus branches keep about one sample per this many cells of arc (the map samples
+#: them four times denser, to mark every cell they cross)
+DRAWN_SPACING_CELLS = 1.0
+
+
+def _cell_size(smap) -> tuple[float, float]:
+    return (float(smap.g1[1] - smap.g1[0]), float(smap.g2[1] - smap.g2[0]))
+
+
+def thinned(x, y, extra, cell, spacing: float = DRAWN_SPACING_CELLS):
+    """The samples of a NaN-separated polyline ``(x, y)`` (``extra`` rides along) that lie
+    at least ``spacing`` cells of arc after the previous kept one, plus the ends of every
+    piece and the NaN breaks. With ``cell`` a map's cell, a chord then leaves the true
+    curve by at most ``1 / (8 r)`` cells where its radius of curvature is ``r`` cells:
+    nothing a screen shows, at a quarter of the points to send and draw."""
+    x, y, extra = (np.asarray(a, dtype=float) for a in (x, y, extra))
+    if x.size < 3:
+        return x, y, extra
+    finite = np.isfinite(x) & np.isfinite(y)
+    step = np.hypot(np.diff(x) / cell[0], np.diff(y) / cell[1])
+    arc = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, 0.0))])
+    bucket = np.floor(arc / spacing)
+    keep = np.ones(x.size, dtype=bool)
+    keep[1:] = bucket[1:] != bucket[:-1]
+    ends = np.zeros(x.size, dtype=bool)
+    ends[0] = ends[-1] = True
+    ends[1:] |= ~finite[:-1]
+    ends[:-1] |= ~finite[1:]
+    keep |= ends | ~finite
+    return x[keep], y[keep], extra[keep]
+
+
 def _cell_range(values) -> list[float]:
     values = np.asarray(values, dtype=float)
     half = (values[1] - values[0]) / 2 if values.size > 1 else 0.5
@@ -168,7 +200,7 @@ def plane_figure(view, *, title: str, optimum: tuple[float, float] | None = None
     stage, smap = view.stage, view.map
     x_name, y_name = stage.names
     hover_xy = f"{x_name} = %{{x:.5g}}<br>{y_name} = %{{y:.5g}}"
-    branch_g1, branch_g2, branch_omega = smap.branches
+    branch_g1, branch_g2, branch_omega = thinned(*smap.branches, _cell_size(smap))
     closing = np.asarray(stage.closing, dtype=float)
     vertical = x_name == "kf"  # PD: kf = kf*; PI: ki = 0
     data = [

@@ -26,7 +26,7 @@ from wgc.loop import check_tau
 
 __all__ = [
     "Field", "NUMERIC_FIELDS", "CENTER_RULES", "ROAD_CLASSES", "STAGE_GAINS", "SOURCES",
-    "DEFAULT_STATE", "MAX_GAIN", "Inputs", "check_gain", "to_query", "from_query", "parse", "set_gains", "clicked_gains",
+    "DEFAULT_STATE", "MAX_GAIN", "Inputs", "check_gain", "to_query", "from_query", "parse",
     "clean_selection", "format_gain",
 ]
 
@@ -229,27 +229,6 @@ def _rule(exc: ValueError) -> str:
 
 
 # -- gain selection ----------------------------------------------------------------------------
-def set_gains(state: dict, stage: str, g1: float, g2: float, source: str) -> dict:
-    """A new state with ``stage``'s gains set. Choosing new PD gains lets the PI gains
-    follow the centre of the new PI region (the region itself depends on the PD gains)."""
-    names = STAGE_GAINS[stage]
-    new = dict(state)
-    new[stage] = {names[0]: float(g1), names[1]: float(g2), "source": source}
-    if stage == "pd":
-        new["pi"] = None
-    return new
-
-
-def clicked_gains(click_data) -> tuple[float, float] | None:
-    """The ``(x, y)`` of a Plotly click (any trace: the stability map's heatmap covers the
-    plane, so a click anywhere reports its cell), or None when it holds no point."""
-    try:
-        point = click_data["points"][0]
-        return check_gain("x", point["x"]), check_gain("y", point["y"])
-    except (KeyError, IndexError, TypeError, ValueError):
-        return None
-
-
 def clean_selection(selection) -> dict:
     """The selection store as the callbacks use it: per stage ``None`` or a checked gain
     pair. The store is the page's own write; anything else the browser sends back (a

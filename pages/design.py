@@ -1,9 +1,11 @@
 """Design page ("/"): inputs, the PD and PI gain planes, the readout and the live panels.
 
-Two callbacks carry the page: :func:`sync_inputs` turns an event (URL, preset, a click on
-a plane, typed gains, "back to WGC", "use the optimum") into new input values and a new
-gain selection, and :func:`refresh` turns inputs, selection and the stored optimum into
-every output through ``_compute.full_update``. Two more run on demand: the optimiser (a
+Two callbacks carry the page: :func:`sync_inputs` turns an event (URL, preset, typed
+gains, "back to WGC", "use the optimum") into new input values and a new gain selection,
+and :func:`refresh` turns inputs, selection and the stored optimum into every output
+through ``_compute.full_update``. A click on a plane sets the selection in the browser
+(:data:`CLICK_TO_SELECTION`), so it costs one request, not two; :func:`refresh` checks
+what it receives like any request. Two more run on demand: the optimiser (a
 background job with progress and cancel, :func:`optimise_job`) and the comparison of the
 candidates (:func:`comparison_for`). All are thin; the logic they call is importable and
 tested.
@@ -20,8 +22,7 @@ from . import _exports, _ids, _panels
 from ._background import MANAGER
 from ._compute import comparison, compute, full_update, matching_optimum, optimise
 from ._state import (CENTER_RULES, DEFAULT_STATE, NUMERIC_FIELDS, ROAD_CLASSES, STAGE_GAINS,
-                     check_gain, clean_selection, clicked_gains, from_query, parse,
-                     set_gains)
+                     check_gain, clean_selection, from_query, parse)
 
 dash.register_page(__name__, path="/", name="Design", title="WGC dashboard: design", order=0)
 
@@ -175,8 +176,8 @@ def layout(**query):
 
 
 # -- event -> new state (pure, tested directly) -----------------------------------------------
-def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click=None,
-               pi_click=None, typed=None, shown=None, optimum=None) -> tuple[dict, str]:
+def next_state(trigger, current: dict, *, search=None, last_query=None, typed=None, shown=None,
+               optimum=None) -> tuple[dict, str]:
     """The state after ``trigger`` (a component id) and a message for the gain inputs.
 
     A URL that equals ``last_query`` (what :func:`refresh` last wrote) is the echo of our
@@ -192,10 +193,6 @@ def next_state(trigger, current: dict, *, search=None, last_query=None, pd_click
         return {**current, "pd": None, "pi": None}, ""
     if trigger == _ids.USE_OPTIMUM:
         return _optimum_state(current, optimum)
-    for graph, stage, click in ((_ids.PD_GRAPH, "pd", pd_click), (_ids.PI_GRAPH, "pi", pi_click)):
-        if trigger == graph:
-            point = clicked_gains(click)
-            return (set_gains(current, stage, *point, "clicked") if point else current), ""
     if trigger == _ids.GAIN_APPLY or trigger in _ids.GAIN.values():
         return _typed_state(current, _mapping(typed), _mapping(shown))
     return current, ""
@@ -257,8 +254,6 @@ def _mapping(value) -> dict:
                 selection=Output(_ids.SELECTION, "data"),
                 gain_error=Output(_ids.GAIN_ERROR, "children")),
     inputs=dict(search=Input(_ids.URL, "search"), preset=Input(_ids.PRESET, "n_clicks"),
-                pd_click=Input(_ids.PD_GRAPH, "clickData"),
-                pi_click=Input(_ids.PI_GRAPH, "clickData"),
                 apply=Input(_ids.GAIN_APPLY, "n_clicks"),
                 submits={name: Input(_ids.GAIN[name], "n_submit") for name in GAIN_NAMES},
                 back=Input(_ids.BACK_TO_WGC, "n_clicks"),
@@ -271,19 +266,49 @@ def _mapping(value) -> dict:
                optimum=State(_ids.OPTIMUM, "data")),
     prevent_initial_call=True,
 )
-def sync_inputs(search, preset, pd_click, pi_click, apply, submits, back, fields, selection,
-                typed, shown, last_query=None, use_optimum=None, optimum=None):
+def sync_inputs(search, preset, apply, submits, back, fields, selection, typed, shown,
+                last_query=None, use_optimum=None, optimum=None):
     """Event -> input values and gain selection; nothing when the state does not change
     (which ends the loop URL -> inputs -> URL)."""
     current = _state_of(fields, selection)
     new, gain_error = next_state(ctx.triggered_id, current, search=search,
-                                 last_query=last_query, pd_click=pd_click, pi_click=pi_click,
-                                 typed=typed, shown=shown, optimum=optimum)
+                                 last_query=last_query, typed=typed, shown=shown,
+                                 optimum=optimum)
     if new == current:
         return dict(fields={name: no_update for name in STATE_FIELDS}, selection=no_update,
                     gain_error=gain_error)
     return dict(fields={name: new[name] for name in STATE_FIELDS},
                 selection={"pd": new["pd"], "pi": new["pi"]}, gain_error=gain_error)
+
+
+#: a click on a plane -> the selection: the clicked cell's gains (a new PD pair lets the PI
+#: gains follow the new PI centre) and no gain-input message; a click without a finite
+#: point changes nothing
+CLICK_TO_SELECTION = """
+function (pdClick, piClick, selection) {
+    const none = window.dash_clientside.no_update;
+    const fired = (window.dash_clientside.callback_context.triggered[0] || {}).prop_id || "";
+    const onPd = fired.startsWith("%(pd)s.");
+    const click = onPd ? pdClick : piClick;
+    const point = click && Array.isArray(click.points) ? click.points[0] : null;
+    if (!point || !Number.isFinite(point.x) || !Number.isFinite(point.y)) {
+        return [none, none];
+    }
+    const current = selection && typeof selection === "object" ? selection : {};
+    return [onPd ? {pd: {kf: point.x, kd: point.y, source: "clicked"}, pi: null}
+                 : {pd: current.pd || null, pi: {kp: point.x, ki: point.y, source: "clicked"}},
+            ""];
+}
+""" % {"pd": _ids.PD_GRAPH}
+
+dash.clientside_callback(
+    CLICK_TO_SELECTION,
+    Output(_ids.SELECTION, "data", allow_duplicate=True),
+    Output(_ids.GAIN_ERROR, "children", allow_duplicate=True),
+    Input(_ids.PD_GRAPH, "clickData"), Input(_ids.PI_GRAPH, "clickData"),
+    State(_ids.SELECTION, "data"),
+    prevent_initial_call=True,
+)
 
 
 _MESSAGE_FIELDS = STATE_FIELDS

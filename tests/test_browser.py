@@ -256,27 +256,66 @@ def test_method_page_renders_its_equations(dash_duo):
     assert dash_duo.get_logs() == []
 
 
+#: in the page: when the pointer went down, when the callback's request went out and its
+#: response came back (resource timing), when the RMS table changed and when each graph
+#: had drawn again (Plotly's afterplot), all on the page's own clock
+_TIMING_PROBE = """
+const probe = window.__wgcProbe = {graphs: {}};
+document.addEventListener('pointerdown', () => { probe.down = performance.now(); },
+                          {capture: true, once: true});
+new MutationObserver((records, observer) => {
+    probe.table = performance.now(); observer.disconnect();
+}).observe(document.getElementById(arguments[0]), {childList: true, subtree: true,
+                                                   characterData: true});
+for (const id of arguments[1]) {
+    const plot = document.getElementById(id).querySelector('.js-plotly-plot');
+    plot.once('plotly_afterplot', () => { probe.graphs[id] = performance.now(); });
+}
+"""
+_TIMING_READ = """
+const probe = window.__wgcProbe;
+const calls = performance.getEntriesByType('resource').filter(
+    e => e.name.includes('_dash-update-component') && e.startTime >= probe.down);
+return {down: probe.down, table: probe.table, graphs: probe.graphs,
+        sent: calls.length ? calls[0].startTime : null,
+        received: calls.length ? calls[0].responseEnd : null};
+"""
+
+
 def test_click_to_rms_table_latency_median_of_five(dash_duo, default_result):
     """Five clicks on different stable cells of the PD plane; each must redraw the RMS
     table. Prints the median time from the click's dispatch (after the pointer's hover
-    pause) to the new table; it is reported, not asserted (shared machine)."""
+    pause) to the new table as WebDriver sees it (its polls wait while the page draws), and
+    the page's own clock: when the request left and was answered, when the table changed
+    and when every graph had drawn again. Reported, not asserted (shared machine)."""
     import statistics
 
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
     pd = default_result.pd
     avoid = list(pd.stage.centers.values())
-    times = []
+    graphs = [_ids.PD_GRAPH, _ids.PI_GRAPH, _ids.TIME_GRAPH, _ids.PSD_GRAPH]  # all redraw
+    times, splits = [], []
     for _ in range(5):
         target = _cell(pd, stable=True, avoid=avoid)
         avoid.append(target)
         before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
         _hover_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
+        dash_duo.driver.execute_script(_TIMING_PROBE, _ids.RMS_TABLE, graphs)
         started = time.monotonic()
         ActionChains(dash_duo.driver).click().perform()
         _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != before,
                     message="a new RMS table")
         times.append(time.monotonic() - started)
-    print(f"click to RMS table, median of 5: {1000 * statistics.median(times):.0f} ms "
-          f"(all: {', '.join(f'{1000 * t:.0f}' for t in times)} ms)")
+        _wait_until(lambda: len(dash_duo.driver.execute_script(_TIMING_READ)["graphs"]) == len(graphs),
+                    message="every graph drawn again")
+        probe = dash_duo.driver.execute_script(_TIMING_READ)
+        assert probe["sent"] is not None and probe["down"] <= probe["sent"] <= probe["received"]
+        splits.append([probe[key] - probe["down"] for key in ("sent", "received", "table")]
+                      + [max(probe["graphs"].values()) - probe["down"]])
+    sent, received, table, drawn = (statistics.median(column) for column in zip(*splits))
+    print(f"click to RMS table, median of 5: {1000 * statistics.median(times):.0f} ms by "
+          f"WebDriver (all: {', '.join(f'{1000 * t:.0f}' for t in times)} ms); in the page, "
+          f"after the pointer went down: request sent {sent:.0f} ms, answered {received:.0f} ms, "
+          f"RMS table {table:.0f} ms, every graph redrawn {drawn:.0f} ms")
     assert dash_duo.get_logs() == []

@@ -89,15 +89,14 @@ class Student(threading.Thread):
             self.fields["m1"] = self.random.choice(MASSES)
             changed = [(_ids.FIELD["m1"], "value")]
             self._refreshed(self._post(self.refresh, self._values(), changed))
-            # a click on the PD plane: sync_inputs, then refresh with the new selection
-            point = {"points": [{"x": self.random.uniform(*KF_RANGE),
-                                 "y": self.random.uniform(*KD_RANGE)}]}
-            answer = self._post(self.sync, self._values({(_ids.PD_GRAPH, "clickData"): point}),
-                                [(_ids.PD_GRAPH, "clickData")])
-            if answer and _ids.SELECTION in answer:
-                self.selection = answer[_ids.SELECTION]["data"]
-                self._refreshed(self._post(self.refresh, self._values(),
-                                           [(_ids.SELECTION, "data")]))
+            # a click on the PD plane: the browser sets the selection (design.
+            # CLICK_TO_SELECTION), then refresh runs with it
+            self.selection = {"pd": {"kf": self.random.uniform(*KF_RANGE),
+                                     "kd": self.random.uniform(*KD_RANGE), "source": "clicked"},
+                              "pi": None}
+            self._refreshed(self._post(self.refresh, self._values(), [(_ids.SELECTION, "data")]))
+            # the new URL comes back to sync_inputs as an echo (it changes nothing)
+            self._post(self.sync, self._values(), [(_ids.URL, "search")])
 
 
 def _classroom(server, seconds, during=None):

@@ -190,16 +190,9 @@ def test_full_update_payload_is_compact():
 
 
 # -- events -> state ---------------------------------------------------------------------------
-CLICK = {"points": [{"x": 1234.5, "y": -678.0, "curveNumber": 0}]}
-
-
 def test_next_state_events():
     current = {**DEFAULT_STATE, "pi": {"kp": 1.0, "ki": 2.0, "source": "clicked"}}
-    new, _ = design.next_state(_ids.PD_GRAPH, current, pd_click=CLICK)
-    assert new["pd"] == {"kf": 1234.5, "kd": -678.0, "source": "clicked"} and new["pi"] is None
-    new, _ = design.next_state(_ids.PI_GRAPH, current, pi_click=CLICK)
-    assert new["pi"] == {"kp": 1234.5, "ki": -678.0, "source": "clicked"}
-    new, _ = design.next_state(_ids.BACK_TO_WGC, new)
+    new, _ = design.next_state(_ids.BACK_TO_WGC, current)
     assert new["pd"] is None and new["pi"] is None
     new, _ = design.next_state(_ids.PRESET, {**DEFAULT_STATE, "tau": "0.3", "m1": "1"})
     assert new == DEFAULT_STATE
@@ -214,8 +207,8 @@ def test_next_state_events():
     new, _ = design.next_state(_ids.URL, edited, search="?tau=0.3",
                                last_query=to_query(edited))
     assert new["tau"] == "0.3" and new["m1"] == DEFAULT_STATE["m1"]
-    new, _ = design.next_state(_ids.PD_GRAPH, current, pd_click={"points": []})
-    assert new == current
+    # clicks are the browser's business (design.CLICK_TO_SELECTION): nothing changes here
+    assert design.next_state(_ids.PD_GRAPH, current) == (current, "")
 
 
 def test_typed_gains():
@@ -249,13 +242,14 @@ def _run_in_context(trigger_prop_id, func, *args):
 def test_sync_inputs_callback_with_trigger():
     fields = _fields()
     selection = {"pd": None, "pi": None}
-    out = _run_in_context(f"{_ids.PD_GRAPH}.clickData", design.sync_inputs,
-                          "", None, CLICK, None, None, {}, None, fields, selection, {}, {})
-    assert out["selection"]["pd"]["source"] == "clicked"
+    out = _run_in_context(f"{_ids.BACK_TO_WGC}.n_clicks", design.sync_inputs,
+                          "", None, None, {}, 1, fields,
+                          {"pd": {"kf": 1.0, "kd": 2.0, "source": "clicked"}, "pi": None}, {}, {})
+    assert out["selection"] == selection
     assert out["fields"]["tau"] == "0.1"
     # the URL already holds this state: nothing changes, so the URL -> inputs loop stops
     out = _run_in_context(f"{_ids.URL}.search", design.sync_inputs,
-                          to_query(DEFAULT_STATE), None, None, None, None, {}, None, fields,
+                          to_query(DEFAULT_STATE), None, None, {}, None, fields,
                           selection, {}, {})
     assert out["selection"] is no_update
     assert all(value is no_update for value in out["fields"].values())
@@ -358,3 +352,23 @@ def test_click_sends_a_patch_for_an_unchanged_plane():
     assert isinstance(out["pd_figure"], Patch) and not isinstance(out["pi_figure"], Patch)
     pd_size = len(to_json(first["pd_figure"]))
     assert len(to_json(out)) < len(to_json(first)) - pd_size + 2_000
+
+
+def test_drawn_branches_are_thinned_but_keep_their_shape():
+    # a circle of radius 10 cells sampled at 0.05 cells, with a break: about 1 sample per
+    # cell of arc is drawn, every piece keeps both ends, and no kept chord strays from the
+    # circle by more than 1 / (8 r) cells
+    from pages._figures import thinned
+    t = np.linspace(0.0, 2 * np.pi, 1257)
+    x, y = 10 * np.cos(t) * 3.0, 10 * np.sin(t) * 0.5             # cells of 3 x 0.5
+    x[600] = y[600] = np.nan                                       # a break
+    tx, ty, tt = thinned(x, y, t, (3.0, 0.5))
+    assert 60 < tx.size < 80                                       # 63 cells of arc
+    assert np.isnan(tx).sum() == 1 and np.isnan(tx[np.flatnonzero(np.isnan(ty))]).all()
+    for index in (0, 599, 601, 1256):
+        assert t[index] in tt
+    u, v = tx / 3.0, ty / 0.5
+    mid = np.hypot((u[1:] + u[:-1]) / 2, (v[1:] + v[:-1]) / 2)
+    ok = np.isfinite(mid)
+    assert np.all(10 - mid[ok] < 1 / 8 + 1e-9)
+    assert np.all(np.diff(tt) > 0)                                 # in order, nothing doubled

@@ -107,7 +107,7 @@ def test_sync_inputs_use_the_optimum(optimum):
     def run():
         context_value.set(AttributeDict(triggered_inputs=[
             {"prop_id": f"{_ids.USE_OPTIMUM}.n_clicks", "value": 1}]))
-        return design.sync_inputs("", None, None, None, None, {}, None, fields,
+        return design.sync_inputs("", None, None, {}, None, fields,
                                   {"pd": None, "pi": None}, {}, {}, None, 1, data)
     out = copy_context().run(run)
     assert out["selection"]["pd"]["source"] == "optimum" and out["gain_error"] == ""
