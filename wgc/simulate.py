@@ -335,14 +335,6 @@ class _Blocks:
 # the three simulation paths (tau = 0, short delay, long delay) and the passive car
 # ---------------------------------------------------------------------------------------
 
-def _passive(car: QuarterCar, h: np.ndarray, dt: float) -> np.ndarray:
-    a, b, c, d = car.state_matrices()
-    phi, gamma0, gamma1 = _foh(a, b[:, :1], dt)
-    blocks = _Blocks(phi, gamma0, gamma1, c, d[:, :1], _BLOCK)
-    windows = blocks.windows(h[:, None])
-    return blocks.outputs(blocks.starts(windows, False), windows, h.size)
-
-
 def _active_undelayed(f, g, h_row, c6, d, h, dt, check):
     """tau = 0: the loop closed in continuous time; outputs (plant outputs, fu)."""
     f_closed = f + np.outer(g[:, 1], h_row)
@@ -450,20 +442,25 @@ def _long_delay(car, n_filter, h_row, q, h, dt, check, road=None):
     road_end = road_state[:, length * n:]
     road_drive = np.hstack([road_u[:, 1:], road_end @ h_row[:, None], road_end])
     phi_l = ol.phi_l
-    on_state = np.vstack([np.einsum("i,lij->lj", h_row, ol.py_state[1:]), h_row @ phi_l, phi_l])
-    on_delayed = np.vstack([np.einsum("i,lij->lj", h_row, ol.ty_state_w[1:]),
-                            h_row @ ol.e_end_w, ol.e_end_w])
+    # one product per block: step @ (x[k0], w[k0 .. k0 + L]) into a preallocated result
+    step = np.hstack([
+        np.vstack([np.einsum("i,lij->lj", h_row, ol.py_state[1:]), h_row @ phi_l, phi_l]),
+        np.vstack([np.einsum("i,lij->lj", h_row, ol.ty_state_w[1:]), h_row @ ol.e_end_w,
+                   ol.e_end_w])])
     u_line = np.zeros(q + n_blocks * length + 1)      # u_line[q + k] = u[k]; at rest before 0
     starts = np.empty((n_blocks, n))
-    x = np.zeros(n)
+    z = np.zeros(n + length + 1)                      # (x[k0], w[k0 .. k0 + L])
+    r = np.empty(length + n)
     done = n_blocks
     for b in range(n_blocks):
         k0 = b * length
-        starts[b] = x
+        starts[b] = z[:n]
         # w[k0 + i] = u[k0 + i - q], i = 0 .. L: all known since L <= q
-        r = road_drive[b] + on_state @ x + on_delayed @ u_line[k0:k0 + length + 1]
+        z[n:] = u_line[k0:k0 + length + 1]
+        np.dot(step, z, out=r)
+        r += road_drive[b]
         u_line[q + k0 + 1:q + k0 + length + 1] = r[:length]
-        x = r[length:]
+        z[:n] = r[length:]
         if check and not np.abs(r).max() < _STATE_LIMIT:
             done = b + 1
             break
@@ -492,9 +489,16 @@ def _active(car, gains, tau, n_filter, h, dt, check, road=None) -> np.ndarray:
 def _passive_response(car: QuarterCar, road: RoadProfile) -> tuple[dict, dict]:
     """The passive car on ``road`` (its arrays are read-only, so the profile object is the
     key): ``(outputs, rms)``, shared by every simulation of the same car and road, e.g.
-    each click on a plane."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        columns = _passive(car, road.h_m, road.dt_s)
+    each click on a plane.
+
+    It is the open loop with ``w = 0``: the road's share of the open-loop blocks (which an
+    active simulation with blocks of :data:`_BLOCK` samples uses too), carried from block
+    to block. The filter and the integrator never reach the plant outputs, so any filter
+    gives the same numbers; the default one shares the work."""
+    ol = _open_loop_blocks(car, DEFAULT_FILTER, road.dt_s, _BLOCK)
+    _, road_plant, road_state = _road_terms(car, DEFAULT_FILTER, road, _BLOCK)
+    starts = _carry(ol.phi_l, road_state[:, ol.length * ol.n:])
+    columns = (_product(starts, ol.py_plant.T) + road_plant).reshape(-1, ol.plant)[:road.h_m.size]
     outputs = _as_dict(np.column_stack([columns, np.zeros(road.h_m.size)]))
     return outputs, _rms_all(outputs)
 
