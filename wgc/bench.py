@@ -32,10 +32,12 @@ def median_ms(fn, repeat: int = 20, setup=None) -> float:
 def clear_caches() -> None:
     """Empty every memo of the core (stages, maps, verdicts, passive responses), so that a
     timed run does all of its work."""
-    from . import design as design_module, simulate, stability
+    from . import design as design_module, loop, simulate, stability
 
     for f in (design_module.design_pd, design_module.design_pi, design_module._map_cached,
-              stability._analyze_cached, simulate._passive_response, simulate._passive_psd):
+              loop._pd_plane, loop._pi_plane, stability._analyze_cached, stability._roots_cached,
+              simulate._passive_response, simulate._passive_psd, simulate._road_terms,
+              simulate._open_loop_blocks, simulate._plant_and_filter, simulate._hann):
         f.cache_clear()
 
 

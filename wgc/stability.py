@@ -99,6 +99,18 @@ def _phase_sum(f, omega: np.ndarray, values: np.ndarray) -> float:
     return total
 
 
+def _roots_of(a: np.ndarray) -> np.ndarray:
+    """The roots of the delay-free part ``A``: one plane's every point shares them."""
+    return _roots_cached(np.asarray(a, dtype=float).tobytes())
+
+
+@lru_cache(maxsize=256)
+def _roots_cached(a: bytes) -> np.ndarray:
+    roots = np.roots(np.frombuffer(a))
+    roots.setflags(write=False)
+    return roots
+
+
 def _tail_phase(a_roots: np.ndarray, radius: float, ratio) -> np.ndarray:
     """Phase change of Delta(j omega) on [radius, inf): that of A (from its roots, all
     inside the radius) plus that of ``Delta/A``, which stays within (-pi/2, pi/2) and ends
@@ -131,7 +143,7 @@ def rhp_count(qp: QuasiPolynomial) -> int:
     if np.any(values == 0) or _root_at_origin(values[0], qp.a[-1], qp.b[-1]):
         return -1
     phase = _phase_sum(lambda w: qp(1j * w), omega, values)
-    phase += _tail_phase(np.roots(qp.a), radius, values[-1] / np.polyval(qp.a, 1j * radius))
+    phase += _tail_phase(_roots_of(qp.a), radius, values[-1] / np.polyval(qp.a, 1j * radius))
     return _as_count(qp.degree, phase)
 
 
@@ -149,7 +161,7 @@ def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
     omega = _base_grid(radius, plane.tau)
     a, b0, b1, b2 = plane.terms(omega)
     values = (a + b0)[None, :] + g1[:, None] * b1[None, :] + g2[:, None] * b2[None, :]
-    tail = _tail_phase(np.roots(plane.a), radius, values[:, -1] / a[-1])
+    tail = _tail_phase(_roots_of(plane.a), radius, values[:, -1] / a[-1])
     n = len(plane.a) - 1
     origin_scale = abs(plane.a[-1]) + abs(plane.b0[-1])
     for i in range(g1.size):
