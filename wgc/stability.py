@@ -71,30 +71,34 @@ def _base_grid(radius: float, tau: float) -> np.ndarray:
 _SPLITS = 5
 
 
-def _phase_sum(f, omega: np.ndarray, values: np.ndarray) -> float:
-    """Continuous phase change of ``f(omega)`` along the grid: a step that turns by more
-    than pi/4 is split in 8, up to :data:`_SPLITS` times, until every piece turns by less
-    (so the principal value of each piece is its true turn). All the steps of one round
-    are split together: one evaluation of ``f`` per round."""
-    turn = np.angle(values[1:] / values[:-1])
+def _phase_sums(f, omega: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Continuous phase change along the grid of each row of ``values`` (row ``i``: a
+    function ``f_i`` at ``omega``): a step that turns by more than pi/4 is split in 8, up to
+    :data:`_SPLITS` times, until every piece turns by less (so the principal value of each
+    piece is its true turn). All the steps of one round, of every row, are split together:
+    ``f(w, rows)`` gives ``f_rows[k](w[k])`` for all of them in one evaluation."""
+    turn = np.angle(values[:, 1:] / values[:, :-1])
     fast = np.abs(turn) > _MAX_TURN
-    total = float(turn[~fast].sum())
-    w0, w1, v0, v1 = omega[:-1][fast], omega[1:][fast], values[:-1][fast], values[1:][fast]
+    total = np.where(fast, 0.0, turn).sum(axis=1)
+    rows, steps = np.nonzero(fast)
+    w0, w1 = omega[steps], omega[steps + 1]
+    v0, v1 = values[rows, steps], values[rows, steps + 1]
     fractions = np.arange(1, 8) / 8.0
     for split in range(_SPLITS):
-        if not w0.size:
+        if not rows.size:
             break
-        w = np.empty((w0.size, 9))
+        w = np.empty((rows.size, 9))
         w[:, 0], w[:, -1] = w0, w1
         w[:, 1:-1] = w0[:, None] + (w1 - w0)[:, None] * fractions
-        v = np.empty((w0.size, 9), dtype=complex)
+        v = np.empty((rows.size, 9), dtype=complex)
         v[:, 0], v[:, -1] = v0, v1
-        v[:, 1:-1] = f(w[:, 1:-1].ravel()).reshape(-1, 7)
+        v[:, 1:-1] = f(w[:, 1:-1].ravel(), np.repeat(rows, 7)).reshape(-1, 7)
         turn = np.angle(v[:, 1:] / v[:, :-1])
         fast = np.abs(turn) > _MAX_TURN
         if split == _SPLITS - 1:
             fast[:] = False
-        total += float(turn[~fast].sum())
+        np.add.at(total, rows, np.where(fast, 0.0, turn).sum(axis=1))
+        rows = np.repeat(rows, 8).reshape(-1, 8)[fast]
         w0, w1, v0, v1 = w[:, :-1][fast], w[:, 1:][fast], v[:, :-1][fast], v[:, 1:][fast]
     return total
 
@@ -118,10 +122,12 @@ def _tail_phase(a_roots: np.ndarray, radius: float, ratio) -> np.ndarray:
     return np.sum(np.pi / 2 - np.angle(1j * radius - a_roots)) - np.angle(ratio)
 
 
-def _as_count(n: int, phase: float) -> int:
-    """``Z = n/2 - phase/pi`` as an integer, ``-1`` where it is not one (a root on the axis)."""
-    z = n / 2 - phase / np.pi
-    return int(round(z)) if np.isfinite(z) and abs(z - round(z)) < 0.2 else -1
+def _as_counts(n: int, phase: np.ndarray) -> np.ndarray:
+    """``Z = n/2 - phase/pi`` as integers, ``-1`` where it is not one (a root on the axis)."""
+    z = n / 2 - np.asarray(phase, dtype=float) / np.pi
+    with np.errstate(invalid="ignore"):
+        whole = np.isfinite(z) & (np.abs(z - np.round(z)) < 0.2)
+    return np.where(whole, np.round(np.where(whole, z, 0.0)), -1).astype(int)
 
 
 def _root_at_origin(value, a0, b0) -> bool:
@@ -142,9 +148,14 @@ def rhp_count(qp: QuasiPolynomial) -> int:
     values = qp(1j * omega)
     if np.any(values == 0) or _root_at_origin(values[0], qp.a[-1], qp.b[-1]):
         return -1
-    phase = _phase_sum(lambda w: qp(1j * w), omega, values)
+    phase = _phase_sums(lambda w, rows: qp(1j * w), omega, values[None, :])[0]
     phase += _tail_phase(_roots_of(qp.a), radius, values[-1] / np.polyval(qp.a, 1j * radius))
-    return _as_count(qp.degree, phase)
+    return int(_as_counts(qp.degree, phase))
+
+
+#: points per batch of :func:`rhp_counts` (bounds its memory: a batch holds one complex
+#: value per point and grid frequency)
+_COUNT_BATCH = 256
 
 
 def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
@@ -160,18 +171,25 @@ def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
     radius = root_bound(plane.a, bmag)
     omega = _base_grid(radius, plane.tau)
     a, b0, b1, b2 = plane.terms(omega)
-    values = (a + b0)[None, :] + g1[:, None] * b1[None, :] + g2[:, None] * b2[None, :]
-    tail = _tail_phase(_roots_of(plane.a), radius, values[:, -1] / a[-1])
-    n = len(plane.a) - 1
+    a_roots = _roots_of(plane.a)
     origin_scale = abs(plane.a[-1]) + abs(plane.b0[-1])
-    for i in range(g1.size):
-        b_origin = abs(g1[i] * plane.b1[-1]) + abs(g2[i] * plane.b2[-1])
-        if np.any(values[i] == 0) or _root_at_origin(values[i, 0], origin_scale, b_origin):
-            out[i] = -1
-            continue
-        # only fast-turning intervals evaluate the quasi-polynomial again
-        f = lambda w, x=g1[i], y=g2[i]: plane.quasi_polynomial(x, y)(1j * w)  # noqa: E731
-        out[i] = _as_count(n, _phase_sum(f, omega, values[i]) + tail[i])
+    flat1, flat2, flat_out = g1.ravel(), g2.ravel(), out.reshape(-1)
+    for start in range(0, flat1.size, _COUNT_BATCH):
+        x, y = flat1[start:start + _COUNT_BATCH], flat2[start:start + _COUNT_BATCH]
+        values = (a + b0)[None, :] + x[:, None] * b1[None, :] + y[:, None] * b2[None, :]
+
+        def f(w, rows, x=x, y=y):
+            # only fast-turning steps evaluate the quasi-polynomial again
+            ta, tb0, tb1, tb2 = plane.terms(w)
+            return ta + tb0 + x[rows] * tb1 + y[rows] * tb2
+
+        on_axis = (np.any(values == 0, axis=1)
+                   | (np.abs(values[:, 0]) <= 1e-10 * (origin_scale + np.abs(x * plane.b1[-1])
+                                                        + np.abs(y * plane.b2[-1]))))
+        with np.errstate(divide="ignore", invalid="ignore"):  # rows on the axis: -1 below
+            phase = (_phase_sums(f, omega, values)
+                     + _tail_phase(a_roots, radius, values[:, -1] / a[-1]))
+        flat_out[start:start + x.size] = np.where(on_axis, -1, _as_counts(len(plane.a) - 1, phase))
     return out
 
 
