@@ -98,16 +98,17 @@ def bench_simulation(runs: int = 20, pade_runs: int = 20, order: int = 6) -> dic
 
     ``ours_ms`` includes the exact stability test; ``ours_stability_ms`` is that test alone.
     """
+    from .bench import clear_caches
     from .simulate import closed_loop_is_stable
-    from .stability import _analyze_cached
 
     car = QuarterCar()
     gains = Gains(kf=-1703.0, kd=-1421.0, kp=5205.0, ki=-20888.0)   # NOTES: the paper's WGC
 
     def cold(function):
-        # the exact verdicts are memoised: time each run from an empty memo
+        # verdicts, block matrices and passive responses are memoised: time each run from
+        # empty memos
         def run():
-            _analyze_cached.cache_clear()
+            clear_caches()
             function()
         return run
 
