@@ -19,7 +19,10 @@ With ``q >= 1`` a block holds ``L <= q`` samples, so that the delayed input of a
 block is already known when the block starts; only the controller output ``u`` and the
 state at the block's end are computed inside the loop, the outputs afterwards in one
 matrix product.  Short delays (``q < 24``) use instead the delay line as ``q`` extra
-states of one discrete closed loop.
+states of one discrete closed loop.  The open loop's block matrices do not depend on the
+gains (only ``u = H X`` does), nor does the road's share of the response: both are
+memoised per car and road, and so is the passive car (the open loop with ``w = 0``), so a
+new pair of gains costs the loop over the blocks and three products.
 
 Before simulating, the closed loop's stability is decided exactly on its characteristic
 quasi-polynomial (:func:`wgc.loop.closed_loop`), not from the simulation.  An unstable
@@ -705,6 +708,6 @@ def simulate(car: QuarterCar, gains: Gains, *, tau: float = 0.1, road: RoadProfi
         rms_values["active"] = _rms_all(active)
         improvement = {name: improvement_pct(rms_values["passive"][name], rms_values["active"][name])
                        for name in IMPROVED_OUTPUTS}
-    return Simulation(t_s=road.t_s, road=road, passive=passive, active=active, stable=stable,
+    return Simulation(t_s=road.t_s, road=road, passive=dict(passive), active=active, stable=stable,
                       cut_at_s=cut_at_s, rms=rms_values, improvement_pct=improvement, tau=tau,
                       gains=gains, car=car, n_filter=n_filter, stability=report)
