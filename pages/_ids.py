@@ -2,7 +2,7 @@
 
 __all__ = [
     "NAV", "NAV_DESIGN", "NAV_METHOD", "NAV_SWEEP", "NAV_LINK", "FIELD", "FIELD_ERROR", "FIELD_HINT", "CENTER", "ROAD", "PRESET", "GAIN", "GAIN_APPLY", "GAIN_ERROR",
-    "BACK_TO_WGC", "URL", "SELECTION", "DRAWN", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
+    "BACK_TO_WGC", "URL", "NAVIGATION", "SELECTION", "DRAWN", "SHOWN_GAINS", "PD_GRAPH", "PI_GRAPH", "TIME_GRAPH",
     "PSD_GRAPH", "RMS_TABLE", "READOUT", "BANNER", "DESIGN_ERROR", "DOWNLOAD_DESIGN",
     "DOWNLOAD_BOUNDARY", "DOWNLOAD_SIMULATION", "DOWNLOAD", "LAST_QUERY", "METHOD_TABLE",
     "METHOD_EQUATIONS", "OPTIMISE", "OPTIMISE_CANCEL", "OPTIMISE_PROGRESS", "OPTIMISE_STATUS",
@@ -44,6 +44,8 @@ SHOWN_GAINS = "shown-gains"
 #: the selected gains: {"pd": None | {kf, kd, source}, "pi": None | {kp, ki, source}}
 SELECTION = "selection"
 URL = "design-url"
+#: the URL's query when it is a navigation (not the echo of the page's own write)
+NAVIGATION = "design-navigation"
 #: what the plane figures on screen were drawn from (``_compute.drawn_keys``)
 DRAWN = "drawn-planes"
 

@@ -1,11 +1,12 @@
 """Design page ("/"): inputs, the PD and PI gain planes, the readout and the live panels.
 
-Two callbacks carry the page: :func:`sync_inputs` turns an event (URL, preset, typed
-gains, "back to WGC", "use the optimum") into new input values and a new gain selection,
+Two callbacks carry the page: :func:`sync_inputs` turns an event (a navigation, preset,
+typed gains, "back to WGC", "use the optimum") into new input values and a new gain selection,
 and :func:`refresh` turns inputs, selection and the stored optimum into every output
 through ``_compute.full_update``. A click on a plane sets the selection in the browser
-(:data:`CLICK_TO_SELECTION`), so it costs one request, not two; :func:`refresh` checks
-what it receives like any request. Two more run on demand: the optimiser (a
+(:data:`CLICK_TO_SELECTION`), and the URL that :func:`refresh` writes comes back to
+nobody (:data:`URL_TO_NAVIGATION`), so a click or an edit costs one request, not three;
+:func:`refresh` checks what it receives like any request. Two more run on demand: the optimiser (a
 background job with progress and cancel, :func:`optimise_job`) and the comparison of the
 candidates (:func:`comparison_for`). All are thin; the logic they call is importable and
 tested.
@@ -145,6 +146,7 @@ def layout(**query):
     state = from_query(query)
     return html.Div([
         dcc.Location(id=_ids.URL, refresh=False),
+        dcc.Store(id=_ids.NAVIGATION, data=None),
         dcc.Store(id=_ids.SELECTION, data={"pd": state["pd"], "pi": state["pi"]}),
         dcc.Store(id=_ids.SHOWN_GAINS, data={}),
         dcc.Store(id=_ids.DRAWN, data=None),
@@ -182,8 +184,11 @@ def next_state(trigger, current: dict, *, search=None, last_query=None, typed=No
 
     A URL that equals ``last_query`` (what :func:`refresh` last wrote) is the echo of our
     own write, not a navigation: it changes nothing, so an edit made while that write was
-    in flight is not undone. Back/forward give a different URL, which is restored."""
-    if trigger == _ids.URL:
+    in flight is not undone (the browser drops the exact echo already,
+    :data:`URL_TO_NAVIGATION`). Back/forward give a different URL, which is restored."""
+    if trigger == _ids.NAVIGATION:
+        if search is None:  # the store as the page was drawn: no navigation yet
+            return current, ""
         if last_query is not None and from_query(search or "") == from_query(last_query):
             return current, ""
         return from_query(search or ""), ""
@@ -253,7 +258,7 @@ def _mapping(value) -> dict:
     output=dict(fields={name: Output(_FIELD_ID[name], "value") for name in STATE_FIELDS},
                 selection=Output(_ids.SELECTION, "data"),
                 gain_error=Output(_ids.GAIN_ERROR, "children")),
-    inputs=dict(search=Input(_ids.URL, "search"), preset=Input(_ids.PRESET, "n_clicks"),
+    inputs=dict(search=Input(_ids.NAVIGATION, "data"), preset=Input(_ids.PRESET, "n_clicks"),
                 apply=Input(_ids.GAIN_APPLY, "n_clicks"),
                 submits={name: Input(_ids.GAIN[name], "n_submit") for name in GAIN_NAMES},
                 back=Input(_ids.BACK_TO_WGC, "n_clicks"),
@@ -279,6 +284,22 @@ def sync_inputs(search, preset, apply, submits, back, fields, selection, typed, 
                     gain_error=gain_error)
     return dict(fields={name: new[name] for name in STATE_FIELDS},
                 selection={"pd": new["pd"], "pi": new["pi"]}, gain_error=gain_error)
+
+
+#: the URL -> a navigation, in the browser: the query :func:`refresh` has just written (it
+#: is the last query too) is no navigation and costs no request
+URL_TO_NAVIGATION = """
+function (search, lastQuery) {
+    return search === lastQuery ? window.dash_clientside.no_update : (search || "");
+}
+"""
+
+dash.clientside_callback(
+    URL_TO_NAVIGATION,
+    Output(_ids.NAVIGATION, "data"),
+    Input(_ids.URL, "search"), State(_ids.LAST_QUERY, "data"),
+    prevent_initial_call=True,
+)
 
 
 #: a click on a plane -> the selection: the clicked cell's gains (a new PD pair lets the PI

@@ -276,7 +276,7 @@ _TIMING_READ = """
 const probe = window.__wgcProbe;
 const calls = performance.getEntriesByType('resource').filter(
     e => e.name.includes('_dash-update-component') && e.startTime >= probe.down);
-return {down: probe.down, table: probe.table, graphs: probe.graphs,
+return {down: probe.down, table: probe.table, graphs: probe.graphs, requests: calls.length,
         sent: calls.length ? calls[0].startTime : null,
         received: calls.length ? calls[0].responseEnd : null};
 """
@@ -295,7 +295,7 @@ def test_click_to_rms_table_latency_median_of_five(dash_duo, default_result):
     pd = default_result.pd
     avoid = list(pd.stage.centers.values())
     graphs = [_ids.PD_GRAPH, _ids.PI_GRAPH, _ids.TIME_GRAPH, _ids.PSD_GRAPH]  # all redraw
-    times, splits = [], []
+    times, splits, requests = [], [], []
     for _ in range(5):
         target = _cell(pd, stable=True, avoid=avoid)
         avoid.append(target)
@@ -311,11 +311,15 @@ def test_click_to_rms_table_latency_median_of_five(dash_duo, default_result):
                     message="every graph drawn again")
         probe = dash_duo.driver.execute_script(_TIMING_READ)
         assert probe["sent"] is not None and probe["down"] <= probe["sent"] <= probe["received"]
+        requests.append(probe["requests"])
         splits.append([probe[key] - probe["down"] for key in ("sent", "received", "table")]
                       + [max(probe["graphs"].values()) - probe["down"]])
     sent, received, table, drawn = (statistics.median(column) for column in zip(*splits))
     print(f"click to RMS table, median of 5: {1000 * statistics.median(times):.0f} ms by "
           f"WebDriver (all: {', '.join(f'{1000 * t:.0f}' for t in times)} ms); in the page, "
           f"after the pointer went down: request sent {sent:.0f} ms, answered {received:.0f} ms, "
-          f"RMS table {table:.0f} ms, every graph redrawn {drawn:.0f} ms")
+          f"RMS table {table:.0f} ms, every graph redrawn {drawn:.0f} ms; requests per click: "
+          f"{requests}")
+    # the selection is set in the browser and the URL's echo stays there: one request
+    assert requests == [1] * 5, requests
     assert dash_duo.get_logs() == []

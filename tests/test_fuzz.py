@@ -62,7 +62,8 @@ VALUE.update({
     (_ids.ROAD, "value"): st.sampled_from(["C", "A"]) | junk,
     (_ids.SELECTION, "data"): selection,
     (_ids.PD_GRAPH, "clickData"): click, (_ids.PI_GRAPH, "clickData"): click,
-    (_ids.URL, "search"): search, (_ids.LAST_QUERY, "data"): search,
+    (_ids.URL, "search"): search, (_ids.NAVIGATION, "data"): search,
+    (_ids.LAST_QUERY, "data"): search,
 })
 
 

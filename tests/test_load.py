@@ -1,6 +1,7 @@
 """A classroom on loopback: 16 simulated students against the server the Dockerfile's CMD
 starts, each repeatedly changing a model input and clicking a plane, with the requests
-the browser sends (the design page's ``refresh`` and ``sync_inputs`` callbacks). Bounded
+the browser sends (the design page's ``refresh``: the click's selection and the URL's echo
+stay in the browser). Bounded
 (LOAD_SECONDS of load) and stops by itself. Prints requests, errors and latencies;
 asserts zero errors. A second run kills one worker mid-test."""
 
@@ -35,7 +36,6 @@ class Student(threading.Thread):
         super().__init__(daemon=True)
         self.url, self.stop, self.random = url, stop, random.Random(seed)
         self.refresh = dependency_for(dependencies, _ids.PD_GRAPH, "figure")
-        self.sync = dependency_for(dependencies, _ids.SELECTION, "data")
         self.fields = {f.name: DEFAULT_STATE[f.name] for f in NUMERIC_FIELDS}
         self.fields.update(center="eq12", road="C")
         self.selection, self.search, self.drawn = {"pd": None, "pi": None}, "", None
@@ -95,8 +95,6 @@ class Student(threading.Thread):
                                      "kd": self.random.uniform(*KD_RANGE), "source": "clicked"},
                               "pi": None}
             self._refreshed(self._post(self.refresh, self._values(), [(_ids.SELECTION, "data")]))
-            # the new URL comes back to sync_inputs as an echo (it changes nothing)
-            self._post(self.sync, self._values(), [(_ids.URL, "search")])
 
 
 def _classroom(server, seconds, during=None):

@@ -196,17 +196,20 @@ def test_next_state_events():
     assert new["pd"] is None and new["pi"] is None
     new, _ = design.next_state(_ids.PRESET, {**DEFAULT_STATE, "tau": "0.3", "m1": "1"})
     assert new == DEFAULT_STATE
-    new, _ = design.next_state(_ids.URL, current, search="?tau=0.2")
+    new, _ = design.next_state(_ids.NAVIGATION, current, search="?tau=0.2")
     assert new["tau"] == "0.2" and new["pi"] is None
     # the echo of our own URL write changes nothing (an edit made meanwhile survives)
     edited = {**DEFAULT_STATE, "m1": "300"}
-    new, _ = design.next_state(_ids.URL, edited, search=to_query(DEFAULT_STATE),
+    new, _ = design.next_state(_ids.NAVIGATION, edited, search=to_query(DEFAULT_STATE),
                                last_query=to_query(DEFAULT_STATE))
     assert new == edited
     # back/forward: a URL other than our last write is restored
-    new, _ = design.next_state(_ids.URL, edited, search="?tau=0.3",
+    new, _ = design.next_state(_ids.NAVIGATION, edited, search="?tau=0.3",
                                last_query=to_query(edited))
     assert new["tau"] == "0.3" and new["m1"] == DEFAULT_STATE["m1"]
+    # the navigation store as the page drew it (no navigation yet) changes nothing
+    assert design.next_state(_ids.NAVIGATION, edited, search=None,
+                             last_query=to_query(DEFAULT_STATE)) == (edited, "")
     # clicks are the browser's business (design.CLICK_TO_SELECTION): nothing changes here
     assert design.next_state(_ids.PD_GRAPH, current) == (current, "")
 
@@ -248,7 +251,7 @@ def test_sync_inputs_callback_with_trigger():
     assert out["selection"] == selection
     assert out["fields"]["tau"] == "0.1"
     # the URL already holds this state: nothing changes, so the URL -> inputs loop stops
-    out = _run_in_context(f"{_ids.URL}.search", design.sync_inputs,
+    out = _run_in_context(f"{_ids.NAVIGATION}.data", design.sync_inputs,
                           to_query(DEFAULT_STATE), None, None, {}, None, fields,
                           selection, {}, {})
     assert out["selection"] is no_update
