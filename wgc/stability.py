@@ -376,7 +376,7 @@ def _analyze_cached(a: bytes, b: bytes, tau: float, count: int) -> StabilityRepo
     qp = QuasiPolynomial(np.frombuffer(a), np.frombuffer(b), tau)
     roots = _refine(qp, _pade_seeds(qp), count)
     certified = _certified(qp, roots)
-    m = _collocation(qp)
+    m = None if certified else _collocation(qp)
     # at most two collocations, each at most 6 (M + 1) rows: bounded work per request
     for _ in range(2):
         if certified:
