@@ -1,15 +1,15 @@
 """Design page ("/"): inputs, the PD and PI gain planes, the readout and the live panels.
 
 Two callbacks carry the page: :func:`sync_inputs` turns an event (a navigation, preset,
-typed gains, "back to WGC", "use the optimum") into new input values and a new gain selection,
-and :func:`refresh` turns inputs, selection and the stored optimum into every output
-through ``_compute.full_update``. A click on a plane sets the selection in the browser
-(:data:`CLICK_TO_SELECTION`), and the URL that :func:`refresh` writes comes back to
+typed gains, "back to WGC", "use the optimum") into new input values and a new gain
+selection, and :func:`refresh` turns inputs, selection and the stored optimum into every
+output through ``_compute.full_update``. A click on a plane sets the selection in the
+browser (:data:`CLICK_TO_SELECTION`), and the URL that :func:`refresh` writes comes back to
 nobody (:data:`URL_TO_NAVIGATION`), so a click or an edit costs one request, not three;
-:func:`refresh` checks what it receives like any request. Two more run on demand: the optimiser (a
-background job with progress and cancel, :func:`optimise_job`) and the comparison of the
-candidates (:func:`comparison_for`). All are thin; the logic they call is importable and
-tested.
+:func:`refresh` checks what it receives like any request. Two more run on demand: the
+optimiser (a background job with progress and cancel, :func:`optimise_job`) and the
+comparison of the candidates (:func:`comparison_for`). All are thin; the logic they call is
+importable and tested.
 """
 
 from __future__ import annotations

@@ -116,3 +116,19 @@ def test_scalar_residual_is_the_vectorised_one():
         expected = real_root_residual(plane, *boundary(plane, omega))
         got = np.array([_residual_at(plane)(w) for w in omega])
         assert np.allclose(got, expected, rtol=1e-10, atol=1e-9 * np.abs(expected).max())
+
+
+def test_real_arithmetic_on_the_axis_is_the_polynomial_at_j_omega():
+    from wgc.loop import on_axis
+    omega = np.linspace(0.0, 250.0, 41)
+    for p in ([3.0], [2.0, -1.0], [1.0, 11.9, 3519.0, 5716.6, 142914.5], np.arange(1.0, 10.0)):
+        re, im = on_axis(np.array(p), omega)
+        exact = np.polyval(p, 1j * omega)
+        assert np.allclose(re + 1j * im, exact, rtol=1e-13, atol=1e-13 * np.abs(exact).max())
+    # the plane's terms: each polynomial at j omega, the delayed ones times e^{-j omega tau}
+    plane = pi_plane(QuarterCar(), 0.1, 5767.1, -1394.8)
+    terms = plane.terms(omega)
+    delay = np.exp(-1j * omega * plane.tau)
+    for got, p, factor in zip(terms, (plane.a, plane.b0, plane.b1, plane.b2), (1.0, delay, delay, delay)):
+        exact = np.polyval(p, 1j * omega) * factor
+        assert np.allclose(got, exact, rtol=1e-12, atol=1e-12 * np.abs(exact).max())

@@ -162,3 +162,16 @@ def test_analyze_counts_agree_with_the_plain_count(tau):
             assert (rep.spectral_abscissa < 0) == rep.stable
         seen.add(rep.stable)
     assert seen == {True, False}
+
+
+def test_value_and_slope_from_one_table_of_powers():
+    # Newton's evaluation: the value is the quasi-polynomial's, the slope its derivative
+    # (central differences along the real and the imaginary direction agree with it)
+    qp = closed_loop(CAR, 0.1, 5767.1, -1394.8, -2211.8, -20572.5)
+    s = np.array([0.3 + 2.0j, -1.5 + 11.0j, 4.0 - 0.5j, -20.0 + 60.0j])
+    value, slope = qp.with_derivative(s)
+    assert np.allclose(value, qp(s), rtol=1e-12, atol=0)
+    for direction in (1.0, 1.0j):
+        h = 1e-6 * direction
+        numeric = (qp(s + h) - qp(s - h)) / (2 * h)
+        assert np.allclose(slope, numeric, rtol=1e-6, atol=0)

@@ -110,10 +110,6 @@ class QuasiPolynomial:
         s = np.asarray(s, dtype=complex)
         return horner(self.a, s) + horner(self.b, s) * np.exp(-self.tau * s)
 
-    def derivative(self, s):
-        s = np.asarray(s, dtype=complex)
-        return horner(self._da, s) + horner(self._db, s) * np.exp(-self.tau * s)
-
     def with_derivative(self, s) -> tuple[np.ndarray, np.ndarray]:
         """``(Delta(s), Delta'(s))`` for a small 1-D array ``s`` from one table of powers:
         a few array operations in all, where Horner's rule takes one per coefficient (what
