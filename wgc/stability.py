@@ -570,13 +570,13 @@ def stability_map(plane: GainPlane, g1_lim, g2_lim, shape=(150, 150)) -> Stabili
         rhp = rhp_counts(plane, gx.ravel(), gy.ravel()).reshape(n2, n1)
         tests = rhp.size
 
-    bx_plot = np.where(inside, bx, np.nan)
-    by_plot = np.where(inside, by, np.nan)
-    # NaN breaks where a segment is not joined
+    # NaN breaks after every segment that is not joined: each sample moves right by the
+    # number of breaks before it (one scatter for the three arrays)
     cut = np.flatnonzero(~joined)
-    bx_plot = np.insert(bx_plot, cut + 1, np.nan)
-    by_plot = np.insert(by_plot, cut + 1, np.nan)
-    om_plot = np.insert(np.where(inside, omega, np.nan), cut + 1, np.nan)
+    index = np.arange(bx.size)
+    plot = np.full((3, bx.size + cut.size), np.nan)
+    plot[:, index + np.searchsorted(cut, index)] = np.where(inside, np.stack([bx, by, omega]), np.nan)
+    bx_plot, by_plot, om_plot = plot
     good = ~(np.isnan(bx_plot) & np.concatenate([[True], np.isnan(bx_plot[:-1])]))
     return StabilityMap(g1=g1, g2=g2, rhp=rhp, boundary_cells=marked,
                         branches=(bx_plot[good], by_plot[good], om_plot[good]), tests=tests)
