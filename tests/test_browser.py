@@ -98,6 +98,17 @@ def _cell(view, *, stable, avoid=()):
 CLICK_CELLS = 4
 
 
+def _click_stable_cell(dash_duo, graph_id, view):
+    """Click a deep stable cell of a plane, away from its centres, and wait for the RMS
+    table to change; returns the cell's gains."""
+    target = _cell(view, stable=True, avoid=list(view.stage.centers.values()))
+    rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
+    _click_plane(dash_duo, graph_id, view, *target)
+    _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != rms_before,
+                message="a new RMS table")
+    return target
+
+
 @pytest.fixture(scope="module")
 def default_result():
     result, errors = _compute.compute(dict(DEFAULT_STATE))
@@ -132,16 +143,9 @@ def test_click_on_pd_plane_selects_redraws_pi_and_changes_rms(dash_duo, default_
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
     pd = default_result.pd
-    target = _cell(pd, stable=True, avoid=list(pd.stage.centers.values()))
-    rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
     kf_before = _text(dash_duo, "#readout-kf")
     pi_path = dash_duo.find_element(f"#{_ids.PI_GRAPH} .scatterlayer").get_attribute("innerHTML")
-    started = time.monotonic()
-    _click_plane(dash_duo, _ids.PD_GRAPH, pd, *target)
-    _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != rms_before,
-                message="a new RMS table")
-    elapsed = time.monotonic() - started
-    print(f"click to RMS table: {elapsed * 1000:.0f} ms")
+    target = _click_stable_cell(dash_duo, _ids.PD_GRAPH, pd)  # its latency: the test below
     kf_after = _text(dash_duo, "#readout-kf")
     assert kf_after != kf_before
     # the selected point is the clicked cell (to the cell size)
@@ -162,12 +166,8 @@ def test_click_on_pi_plane_selects_kp_ki(dash_duo, default_result):
     dash_duo.start_server(app)
     _wait_for_design(dash_duo)
     pi = default_result.pi
-    target = _cell(pi, stable=True, avoid=list(pi.stage.centers.values()))
     kf_before = _text(dash_duo, "#readout-kf")
-    rms_before = _text(dash_duo, f"#{_ids.RMS_TABLE}")
-    _click_plane(dash_duo, _ids.PI_GRAPH, pi, *target)
-    _wait_until(lambda: _text(dash_duo, f"#{_ids.RMS_TABLE}") != rms_before,
-                message="a new RMS table")
+    target = _click_stable_cell(dash_duo, _ids.PI_GRAPH, pi)
     cell = np.diff(pi.map.g1[:2])[0]
     assert abs(float(_text(dash_duo, "#readout-kp")) - target[0]) <= CLICK_CELLS * cell
     assert _text(dash_duo, "#readout-kf") == kf_before  # the PD gains stay

@@ -1,9 +1,9 @@
 """A classroom on loopback: 16 simulated students against the server the Dockerfile's CMD
 starts, each repeatedly changing a model input and clicking a plane, with the requests
 the browser sends (the design page's ``refresh``: the click's selection and the URL's echo
-stay in the browser). Bounded
-(LOAD_SECONDS of load) and stops by itself. Prints requests, errors and latencies;
-asserts zero errors. A second run kills one worker mid-test."""
+stay in the browser). Bounded (LOAD_SECONDS of load) and stops by itself. Prints
+requests, errors and latencies; asserts zero errors. A second run kills one worker
+mid-test."""
 
 from __future__ import annotations
 

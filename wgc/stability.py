@@ -130,8 +130,9 @@ def _as_counts(n: int, phase: np.ndarray) -> np.ndarray:
     return np.where(whole, np.round(np.where(whole, z, 0.0)), -1).astype(int)
 
 
-def _root_at_origin(value, a0, b0) -> bool:
-    """``Delta(0)`` zero to rounding: a root at the origin (the real-root boundary)."""
+def _root_at_origin(value, a0, b0):
+    """``Delta(0)`` zero to rounding: a root at the origin (the real-root boundary).
+    Elementwise for arrays."""
     return abs(value) <= 1e-10 * (abs(a0) + abs(b0))
 
 
@@ -183,9 +184,8 @@ def rhp_counts(plane: GainPlane, g1, g2) -> np.ndarray:
             ta, tb0, tb1, tb2 = plane.terms(w)
             return ta + tb0 + x[rows] * tb1 + y[rows] * tb2
 
-        on_axis = (np.any(values == 0, axis=1)
-                   | (np.abs(values[:, 0]) <= 1e-10 * (origin_scale + np.abs(x * plane.b1[-1])
-                                                        + np.abs(y * plane.b2[-1]))))
+        on_axis = np.any(values == 0, axis=1) | _root_at_origin(
+            values[:, 0], origin_scale, np.abs(x * plane.b1[-1]) + np.abs(y * plane.b2[-1]))
         with np.errstate(divide="ignore", invalid="ignore"):  # rows on the axis: -1 below
             phase = (_phase_sums(f, omega, values)
                      + _tail_phase(a_roots, radius, values[:, -1] / a[-1]))
